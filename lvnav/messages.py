@@ -214,3 +214,34 @@ IMU_INCREMENTS = VectorLayout(
 Measured (errors included), in the sensor axes S, which coincide with B up to the IMU's
 misalignment; coning and sculling are as the raw sensors give them (not compensated).
 """
+
+PLATFORM_MEASUREMENT = VectorLayout(
+    "PlatformMeasurement",
+    [
+        ("dW_P", 3, "m/s"),  # apparent-velocity increment of the last sample, accelerometer axes
+        ("gimbal_angles", 3, "rad"),  # pitch, yaw, roll of B relative to the platform P
+    ],
+)
+"""The gyro-stabilized platform's last sample: the `GyroStabilizedPlatform` `measurement` port.
+
+``dW_P`` is what the integrating accelerometers on the platform read over the sample (the
+paper's dW_ACC: misalignment, gains, additive error and dead band included), in the axes of the
+accelerometer block, which coincide with the platform's P up to its misalignment R_a.
+``gimbal_angles`` are the measured (pitch, yaw, roll) of the body relative to the platform, in
+the convention of :func:`lvnav.frames.rotmat_from_pitch_yaw_roll` with P in place of L:
+``R_PB = rotmat_from_pitch_yaw_roll(pitch, yaw, roll)`` (B to P).
+"""
+
+# -- analysis ---------------------------------------------------------------------------------
+
+NAVIGATION_ERROR = VectorLayout(
+    "NavigationError",
+    [
+        ("t", 1, "s"),  # time of validity of the compared navigation solution
+        ("dp_L", 3, "m"),  # navigated minus true position, in L (INCS)
+        ("dv_L", 3, "m/s"),  # navigated minus true inertial velocity, in L
+        ("radius", 1, "m"),  # navigated minus true geocentric distance (error along the radius)
+        ("valid", 1, "1"),  # 1 once a solution has been compared
+    ],
+)
+"""The navigation error at one instant: the `NavigationErrorMonitor` `navigation_error` port."""

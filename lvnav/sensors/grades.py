@@ -28,9 +28,12 @@ small launcher's avionics carries (a ring-laser or fibre-optic gyro triad of abo
 servo or MEMS-quartz pendulous accelerometers of about 100 ug; the order of magnitude of the
 published figures of tactical IMUs, not the data sheet of any one unit). A scenario overrides
 them.
+
+Grades are plain (not frozen) dataclasses, and this module does not postpone its annotations
+(no ``from __future__ import annotations``): the scenario loader (pydrake's
+``yaml_load_typed``) fills them from YAML and needs real types. Treat them as values.
 """
 
-from __future__ import annotations
 
 import dataclasses
 import math
@@ -62,7 +65,7 @@ def _check_non_negative(obj) -> None:
                          f"got {obj.markov_time_s}")
 
 
-@dataclass(frozen=True)
+@dataclass
 class AccelerometerGrade:
     """Error budget of an accelerometer triad (each axis alike), data-sheet units.
 
@@ -93,13 +96,13 @@ class AccelerometerGrade:
         _check_non_negative(self)
 
     @classmethod
-    def errors_off(cls) -> AccelerometerGrade:
+    def errors_off(cls) -> "AccelerometerGrade":
         """A perfect accelerometer triad: every term zero (the correlation time stays > 0)."""
         return cls(bias_ug=0.0, vrw_m_s_per_sqrt_h=0.0, markov_sigma_ug=0.0,
                    scale_factor_ppm=0.0, misalignment_arcsec=0.0)
 
     @classmethod
-    def only(cls, **terms) -> AccelerometerGrade:
+    def only(cls, **terms) -> "AccelerometerGrade":
         """Every term zero except those given, e.g. ``AccelerometerGrade.only(bias_ug=50.0)``."""
         return dataclasses.replace(cls.errors_off(), **terms)
 
@@ -131,7 +134,7 @@ class AccelerometerGrade:
         return self.misalignment_arcsec * ARCSEC_IN_RAD
 
 
-@dataclass(frozen=True)
+@dataclass
 class GyroGrade:
     """Error budget of a rate-gyro triad (each axis alike), data-sheet units.
 
@@ -167,14 +170,14 @@ class GyroGrade:
         _check_non_negative(self)
 
     @classmethod
-    def errors_off(cls) -> GyroGrade:
+    def errors_off(cls) -> "GyroGrade":
         """A perfect gyro triad: every term zero (the correlation time stays > 0)."""
         return cls(bias_deg_h=0.0, arw_deg_per_sqrt_h=0.0, markov_sigma_deg_h=0.0,
                    scale_factor_ppm=0.0, misalignment_arcsec=0.0,
                    g_sensitivity_deg_h_per_g=0.0)
 
     @classmethod
-    def only(cls, **terms) -> GyroGrade:
+    def only(cls, **terms) -> "GyroGrade":
         """Every term zero except those given, e.g. ``GyroGrade.only(bias_deg_h=1.0)``."""
         return dataclasses.replace(cls.errors_off(), **terms)
 
@@ -209,3 +212,223 @@ class GyroGrade:
     def g_sensitivity_si(self) -> float:
         """g-sensitivity 1-sigma, rad/s per m/s^2."""
         return self.g_sensitivity_deg_h_per_g * DEG_PER_H_IN_RAD_S / STANDARD_GRAVITY_M_S2
+
+
+# --- the gyro-stabilized platform ----------------------------------------------------------
+
+_PLATFORM_VECTORS = (
+    "free_drift_expected_deg_h",
+    "acceleration_drift_expected_deg_h_per_g",
+    "unbalance_drift_expected_deg_h_per_g",
+    "rigidity_drift_expected_deg_h_per_g2",
+)
+
+
+def _vector3(value) -> list[float]:
+    return [float(v) for v in value]
+
+
+@dataclass
+class PlatformGrade:
+    """Error budget of a gyro-stabilized platform (GSP) and its integrating accelerometers.
+
+    The terms of the seed paper's "Mathematical Model of INS of the Launch Vehicle Using
+    Gyrostabilized Platform", in data-sheet units (the unit ends each field's name); the
+    ``*_si`` properties give them in SI, and
+    :func:`lvnav.sensors.platform.draw_platform_errors` draws one run's errors from them.
+
+    Sigmas are 1-sigma of a zero-mean normal drawn once per run (per axis), except the two
+    noises (``accelerometer_vrw_*``, ``gimbal_angle_noise_*``), drawn per sample. The drift
+    coefficients have a systematic part, the *mathematical expectation* (``*_expected``, one
+    value per platform axis x, y, z): the onboard preprocessor knows it and compensates it; and
+    a random per-run part (``*_sigma``) that it cannot know. A drift coefficient "per g"
+    multiplies the specific force divided by g_0 (``STANDARD_GRAVITY_M_S2``); "per g2" the
+    product of two such ratios.
+
+    Attributes:
+        alignment_azimuth_sigma_arcsec: azimuth alignment error dA (about the vertical Y_L),
+            arcsec. [EST] 120 arcsec: optical azimuth transfer to the platform on the pad.
+        alignment_horizon_sigma_arcsec: horizon alignment error dH (about X_L), arcsec.
+            [EST] 60 arcsec: levelling on the platform's own accelerometers.
+        alignment_vertical_sigma_arcsec: vertical alignment error dV (about Z_L, the tilt in
+            the trajectory plane), arcsec. [EST] 60 arcsec: the same levelling, other axis.
+        free_drift_expected_deg_h: the systematic free drift of the axes x, y, z (eps_CB hat,
+            the expectation the preprocessor compensates), deg/h. [EST] [0.3, -0.2, 0.25]:
+            a few tenths of deg/h, the calibrated drift of floated gyros of the period.
+        free_drift_sigma_deg_h: the per-run random part of each axis' free drift, deg/h.
+            [EST] 1 deg/h: run-to-run repeatability of mechanical floated gyros.
+        acceleration_drift_expected_deg_h_per_g: drift proportional to the specific force
+            along the gyro's own axis (eps_iy), expectation, deg/h per g. [EST] 0.5 each.
+        acceleration_drift_sigma_deg_h_per_g: its per-run random part, deg/h per g.
+            [EST] 1: of the order of the systematic value, what a pad calibration leaves.
+        unbalance_drift_expected_deg_h_per_g: gyro unbalance (eps_ik): drift proportional to
+            the specific force along the axis of the kinematic moment, expectation, deg/h per
+            g. [EST] 1 each: residual mass unbalance of a floated gyro.
+        unbalance_drift_sigma_deg_h_per_g: its per-run random part, deg/h per g. [EST] 2.5:
+            the unbalance shifts with temperature and the launch loads.
+        rigidity_drift_expected_deg_h_per_g2: lack of rigidity (eps_iHP, anisoelasticity):
+            drift proportional to the product of two specific-force components, expectation,
+            deg/h per g^2. [EST] [0, 0, 0]: not calibrated, no systematic part assumed.
+        rigidity_drift_sigma_deg_h_per_g2: its per-run random part, deg/h per g^2.
+            [EST] 0.1: a second-order effect, an order below the unbalance.
+        accelerometer_misalignment_sigma_arcsec: the three angles dX, dY, dZ of the
+            accelerometer block's misalignment R_a, arcsec. [EST] 60 arcsec: the block's
+            mounting on the platform, as good as the platform's levelling.
+        accelerometer_scale_factor_ppm: gain error of each accelerometer, S_i = 1 + N(0,
+            sigma), ppm. [EST] 300 ppm: pendulous integrating accelerometers.
+        accelerometer_bias_ug: constant per-run additive error of each accelerometer (its part
+            b dt of the additive error dW), ug. [EST] 100 ug: floated pendulous instrument.
+        accelerometer_vrw_m_s_per_sqrt_h: white part of the additive error dW (sigma sqrt(dt)
+            per sample), m/s/sqrt(h). [EST] 0.01 m/s/sqrt(h): quantization-level noise of an
+            integrating accelerometer read at 50 Hz.
+        deadband_m_s: the accelerometers' dead band: an increment with |dW_ACC_i| below it
+            reads 0, m/s. [EST] 1e-5 m/s: the threshold of a pulse-rebalanced integrator.
+        gimbal_angle_bias_sigma_arcsec: constant per-run error of each gimbal angle pick-off
+            (pitch, yaw, roll), arcsec. [EST] 20 arcsec: resolver zero offset.
+        gimbal_angle_noise_arcsec: white noise of each gimbal angle, per sample, arcsec.
+            [EST] 10 arcsec: resolver read-out noise.
+    """
+
+    alignment_azimuth_sigma_arcsec: float = 120.0
+    alignment_horizon_sigma_arcsec: float = 60.0
+    alignment_vertical_sigma_arcsec: float = 60.0
+    free_drift_expected_deg_h: list[float] = dataclasses.field(
+        default_factory=lambda: [0.3, -0.2, 0.25])
+    free_drift_sigma_deg_h: float = 1.0
+    acceleration_drift_expected_deg_h_per_g: list[float] = dataclasses.field(
+        default_factory=lambda: [0.5, 0.5, 0.5])
+    acceleration_drift_sigma_deg_h_per_g: float = 1.0
+    unbalance_drift_expected_deg_h_per_g: list[float] = dataclasses.field(
+        default_factory=lambda: [1.0, 1.0, 1.0])
+    unbalance_drift_sigma_deg_h_per_g: float = 2.5
+    rigidity_drift_expected_deg_h_per_g2: list[float] = dataclasses.field(
+        default_factory=lambda: [0.0, 0.0, 0.0])
+    rigidity_drift_sigma_deg_h_per_g2: float = 0.1
+    accelerometer_misalignment_sigma_arcsec: float = 60.0
+    accelerometer_scale_factor_ppm: float = 300.0
+    accelerometer_bias_ug: float = 100.0
+    accelerometer_vrw_m_s_per_sqrt_h: float = 0.01
+    deadband_m_s: float = 1e-5
+    gimbal_angle_bias_sigma_arcsec: float = 20.0
+    gimbal_angle_noise_arcsec: float = 10.0
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name in _PLATFORM_VECTORS:
+                try:
+                    vector = _vector3(value)
+                except (TypeError, ValueError):
+                    raise ValueError(f"PlatformGrade.{f.name} must be 3 numbers, "
+                                     f"got {value!r}") from None
+                if len(vector) != 3 or not all(math.isfinite(v) for v in vector):
+                    raise ValueError(f"PlatformGrade.{f.name} must be 3 finite numbers, "
+                                     f"got {value!r}")
+                setattr(self, f.name, vector)
+            elif not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"PlatformGrade.{f.name} must be finite and >= 0, "
+                                 f"got {value}")
+
+    @classmethod
+    def errors_off(cls) -> "PlatformGrade":
+        """A perfect platform: every sigma, expectation, noise and the dead band zero."""
+        zero = {f.name: ([0.0, 0.0, 0.0] if f.name in _PLATFORM_VECTORS else 0.0)
+                for f in dataclasses.fields(cls)}
+        return cls(**zero)
+
+    @classmethod
+    def only(cls, **terms) -> "PlatformGrade":
+        """Every term zero except those given, e.g. ``PlatformGrade.only(deadband_m_s=1e-4)``."""
+        return dataclasses.replace(cls.errors_off(), **terms)
+
+    # -- SI -------------------------------------------------------------------------------
+
+    @property
+    def alignment_azimuth_sigma_si(self) -> float:
+        """Azimuth alignment error dA, 1-sigma, rad."""
+        return self.alignment_azimuth_sigma_arcsec * ARCSEC_IN_RAD
+
+    @property
+    def alignment_horizon_sigma_si(self) -> float:
+        """Horizon alignment error dH, 1-sigma, rad."""
+        return self.alignment_horizon_sigma_arcsec * ARCSEC_IN_RAD
+
+    @property
+    def alignment_vertical_sigma_si(self) -> float:
+        """Vertical alignment error dV, 1-sigma, rad."""
+        return self.alignment_vertical_sigma_arcsec * ARCSEC_IN_RAD
+
+    @property
+    def free_drift_expected_si(self) -> list[float]:
+        """Systematic free drift eps_CB hat (x, y, z), rad/s."""
+        return [v * DEG_PER_H_IN_RAD_S for v in self.free_drift_expected_deg_h]
+
+    @property
+    def free_drift_sigma_si(self) -> float:
+        """Per-run random free drift, 1-sigma, rad/s."""
+        return self.free_drift_sigma_deg_h * DEG_PER_H_IN_RAD_S
+
+    @property
+    def acceleration_drift_expected_si(self) -> list[float]:
+        """Systematic acceleration drift eps_iy (x, y, z), rad/s per g."""
+        return [v * DEG_PER_H_IN_RAD_S for v in self.acceleration_drift_expected_deg_h_per_g]
+
+    @property
+    def acceleration_drift_sigma_si(self) -> float:
+        """Per-run random acceleration drift, 1-sigma, rad/s per g."""
+        return self.acceleration_drift_sigma_deg_h_per_g * DEG_PER_H_IN_RAD_S
+
+    @property
+    def unbalance_drift_expected_si(self) -> list[float]:
+        """Systematic unbalance drift eps_ik (x, y, z), rad/s per g."""
+        return [v * DEG_PER_H_IN_RAD_S for v in self.unbalance_drift_expected_deg_h_per_g]
+
+    @property
+    def unbalance_drift_sigma_si(self) -> float:
+        """Per-run random unbalance drift, 1-sigma, rad/s per g."""
+        return self.unbalance_drift_sigma_deg_h_per_g * DEG_PER_H_IN_RAD_S
+
+    @property
+    def rigidity_drift_expected_si(self) -> list[float]:
+        """Systematic lack-of-rigidity drift eps_iHP (x, y, z), rad/s per g^2."""
+        return [v * DEG_PER_H_IN_RAD_S for v in self.rigidity_drift_expected_deg_h_per_g2]
+
+    @property
+    def rigidity_drift_sigma_si(self) -> float:
+        """Per-run random lack-of-rigidity drift, 1-sigma, rad/s per g^2."""
+        return self.rigidity_drift_sigma_deg_h_per_g2 * DEG_PER_H_IN_RAD_S
+
+    @property
+    def accelerometer_misalignment_si(self) -> float:
+        """Accelerometer-block misalignment angles dX, dY, dZ, 1-sigma, rad."""
+        return self.accelerometer_misalignment_sigma_arcsec * ARCSEC_IN_RAD
+
+    @property
+    def accelerometer_scale_factor_si(self) -> float:
+        """Accelerometer gain error, 1-sigma, dimensionless."""
+        return self.accelerometer_scale_factor_ppm * 1e-6
+
+    @property
+    def accelerometer_bias_si(self) -> float:
+        """Accelerometer bias, 1-sigma, m/s^2."""
+        return self.accelerometer_bias_ug * 1e-6 * STANDARD_GRAVITY_M_S2
+
+    @property
+    def accelerometer_vrw_si(self) -> float:
+        """Accelerometer velocity random walk, m/s/sqrt(s)."""
+        return self.accelerometer_vrw_m_s_per_sqrt_h / SQRT_H_IN_SQRT_S
+
+    @property
+    def deadband_si(self) -> float:
+        """Dead band, m/s (already SI)."""
+        return self.deadband_m_s
+
+    @property
+    def gimbal_angle_bias_sigma_si(self) -> float:
+        """Gimbal-angle bias, 1-sigma, rad."""
+        return self.gimbal_angle_bias_sigma_arcsec * ARCSEC_IN_RAD
+
+    @property
+    def gimbal_angle_noise_si(self) -> float:
+        """Gimbal-angle white noise per sample, 1-sigma, rad."""
+        return self.gimbal_angle_noise_arcsec * ARCSEC_IN_RAD
