@@ -2,6 +2,8 @@
 
     python benchmarks/bench_flight.py --mode kinematic   # the open-loop flight (all 4 stages)
     python benchmarks/bench_flight.py --mode six_dof     # closed loop, to the last AVUM burn
+    python benchmarks/bench_flight.py --set navigation=gsp   # ... flown on the GSP navigator
+    (the reference scenario flies the SINS; navigation=perfect flies the truth)
     options: [--repeat N] [--profile] [--set field=value ...]
 
 Reports the median and spread over N runs (the machine is noisy: quote medians and ratios) of
@@ -44,7 +46,8 @@ def main() -> int:
         walls.append(time.perf_counter() - t0)
         sim = result.sim_time_s
     med = statistics.median(walls)
-    print(f"scenario {scenario.name} ({args.mode}): simulated {sim:.0f} s")
+    print(f"scenario {scenario.name} ({args.mode}, navigation {scenario.navigation}): "
+          f"simulated {sim:.0f} s")
     print(f"wall time: median {med:.2f} s over {args.repeat} runs "
           f"(min {min(walls):.2f}, max {max(walls):.2f})")
     print(f"real-time factor: median {sim / med:.0f}x")

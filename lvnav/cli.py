@@ -90,7 +90,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _print_summary(s: dict) -> None:
-    print(f"scenario {s['scenario']}  seed {s['seed']}  plant {s['plant_mode']}")
+    print(f"scenario {s['scenario']}  seed {s['seed']}  plant {s['plant_mode']}  "
+          f"navigation {s['navigation']}")
     print(f"{'event':26s} {'t (s)':>9s}")
     for e in s["events"]:
         print(f"{e['name']:26s} {e['t_s']:9.2f}")
@@ -103,6 +104,12 @@ def _print_summary(s: dict) -> None:
     if "max_angle_of_attack_deg" in ex:
         print(f"max angle of attack (q > 5 kPa) {ex['max_angle_of_attack_deg']:.2f} deg; "
               f"longest at an actuator limit {ex.get('longest_at_actuator_limit_s', 0.0):.2f} s")
+    ne = s.get("navigation_error")
+    if ne:
+        x, y, z = ne["position_L_m"]
+        print(f"navigation error ({ne['source']}) at {ne['event']}: position {ne['position_m']:.1f}"
+              f" m (X {x:.1f}, Y {y:.1f}, Z {z:.1f}), velocity {ne['velocity_m_s']:.2f} m/s, "
+              f"radius {ne['radius_m']:.1f} m")
     orbit = s.get("final_orbit")
     if orbit:
         print(f"final orbit {orbit['perigee_altitude_km']:.2f} x {orbit['apogee_altitude_km']:.2f}"
@@ -113,9 +120,9 @@ def _print_summary(s: dict) -> None:
 
 
 def _run(scenario, out: Path, quiet: bool) -> int:
-    from lvnav.analysis.plots import save_figure, trajectory_figure
+    from lvnav.analysis.plots import navigation_error_figures, save_figure, trajectory_figure
     from lvnav.results import write_json, write_text, write_timeseries
-    from lvnav.simulation import run, summary
+    from lvnav.simulation import run, summary, terminal_point_s
 
     def progress(t, end):
         if not quiet:
@@ -129,6 +136,11 @@ def _run(scenario, out: Path, quiet: bool) -> int:
     write_timeseries(out / "timeseries.nc", result.t_s,
                      {"truth": (msg.TRUTH_STATE, result.truth),
                       "flight": (msg.FLIGHT_QUANTITIES, result.flight)}, attrs)
+    if result.navigation_error is not None and len(result.navigation_error):
+        ne = result.navigation_error
+        write_timeseries(out / "navigation_error.nc", ne[:, msg.NAVIGATION_ERROR.index("t")],
+                         {"navigation_error": (msg.NAVIGATION_ERROR, ne)},
+                         {**attrs, "frames": "L: launch frame (INCS), inertial"})
     write_text(out / "scenario.yaml", to_yaml(scenario))
     title = f"{scenario.name} (seed {scenario.seed})"
     fig = trajectory_figure(result.t_s, result.truth, result.flight, result.events, title)
@@ -137,6 +149,11 @@ def _run(scenario, out: Path, quiet: bool) -> int:
     fig = trajectory_figure(result.t_s, result.truth, result.flight, result.events,
                             f"{title}: ascent", t_max_s=solid_end + 30.0)
     save_figure(fig, out / "ascent")
+    if result.navigation_error is not None and len(result.navigation_error):
+        _, t_sep = terminal_point_s(result)
+        for stem, fig in navigation_error_figures(result.navigation_error, result.events,
+                                                  f"{title}, {scenario.navigation}", t_sep):
+            save_figure(fig, out / stem)
     write_json(out / "summary.json", s)  # last: its presence means the run completed
     if not quiet:
         _print_summary(s)

@@ -18,6 +18,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Ve
 
 from lvnav import clock
 from lvnav import messages as msg
+from lvnav.analysis.navigation_error import NavigationErrorMonitor
 from lvnav.analysis.orbit import orbit_plane_normal, raan_through_point
 from lvnav.atmosphere import (
     DensityDispersion,
@@ -36,9 +37,20 @@ from lvnav.control.tvc import ActuatorLimits, TvcActuator
 from lvnav.control.vehicle_model import NominalVehicle
 from lvnav.earth import A_M, OMEGA_E_RAD_S, gmst_rad
 from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to_quat
+from lvnav.navigation.alignment import (
+    Alignment,
+    align_by_vector_matching,
+    mean_rates_from_increments,
+)
+from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.perfect import PerfectNavigation
+from lvnav.navigation.platform import PlatformNavigator
+from lvnav.navigation.strapdown import StrapdownNavigator
 from lvnav.rng import element_rng
 from lvnav.scenario import Scenario
+from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
+from lvnav.sensors.platform import GyroStabilizedPlatform
+from lvnav.sensors.strapdown_imu import StrapdownImu
 from lvnav.vehicle.aerodynamics import AeroModel
 from lvnav.vehicle.errors import VehicleErrors
 from lvnav.vehicle.plant import STATE, LaunchVehiclePlant, PlantParameters
@@ -154,6 +166,7 @@ class BuiltDiagram:
     S0_rad: float
     systems: dict[str, object] = field(default_factory=dict)
     loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+    alignment: Alignment | None = None  # the SINS pad alignment, when the run flies the SINS
 
     @property
     def plant(self) -> LaunchVehiclePlant:
@@ -205,6 +218,120 @@ def guidance_settings(scenario: Scenario, frame: LaunchFrame) -> GuidanceSetting
         n_zonal=g.onboard_gravity_zonal_degree)
 
 
+def onboard_model(scenario: Scenario, frame: LaunchFrame) -> OnboardModel:
+    """The navigators' onboard model: the simpler one (``ins.onboard_gravity_zonal_degree``), or
+    the truth's field (``ins.onboard_model: truth``) to isolate the onboard model's share."""
+    ins = scenario.ins
+    n = (scenario.environment.gravity_zonal_degree if ins.onboard_model == "truth"
+         else ins.onboard_gravity_zonal_degree)
+    return OnboardModel(frame, n_zonal=n)
+
+
+def pad_rest_measurands(scenario: Scenario, frame: LaunchFrame) -> tuple[np.ndarray, np.ndarray]:
+    """What the IMU truly senses standing on the pad, in B: (specific force m/s^2, rate rad/s).
+
+    The truth's gravity (``environment.gravity_zonal_degree``) plus the centrifugal term, and
+    the Earth's rate, both constant in B while the vehicle stands still (its attitude is the
+    plant's initial one: X_B up along Y_L, Y_B along -X_L).
+    """
+    truth = OnboardModel(frame, n_zonal=scenario.environment.gravity_zonal_degree)
+    f_Lt, w_Lt = truth.reference_vectors_Lt()
+    R_LtB = rotmat_from_pitch_yaw_roll(math.pi / 2, 0.0, 0.0)
+    return R_LtB.T @ f_Lt, R_LtB.T @ w_Lt
+
+
+def add_strapdown_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
+                             frame: LaunchFrame) -> dict[str, object]:
+    """The StrapdownImu and the StrapdownNavigator, aligned on the pad by vector matching.
+
+    The alignment averages ``ins.alignment_time_s`` of this IMU's own samples (its drawn errors,
+    an alignment noise stream of its own) taken at rest before the run starts, and hands the
+    attitude to the navigator at the run's start (section III: the SINS starts before lift-off).
+    """
+    r, ins = scenario.rates, scenario.ins
+    start = -scenario.launch.pad_hold_s
+    accel, gyro = ins.strapdown_accelerometer, ins.strapdown_gyro
+    if not ins.errors_enabled:
+        accel, gyro = AccelerometerGrade.errors_off(), GyroGrade.errors_off()
+    period = clock.period_s(r.onboard_clock_hz, r.imu_hz)
+    imu = builder.AddNamedSystem(
+        "StrapdownImu", StrapdownImu(accel, gyro, period, element_rng(scenario.seed,
+                                                                      "strapdown_imu"), start))
+    onboard = onboard_model(scenario, frame)
+    f_B, w_B = pad_rest_measurands(scenario, frame)
+    n = max(1, round(ins.alignment_time_s / period))
+    dv, dtheta = imu.samples_at_rest(f_B, w_B, n,
+                                     element_rng(scenario.seed, "strapdown_imu.alignment"))
+    f_mean, w_mean = mean_rates_from_increments(dv, dtheta, period)
+    site = scenario.launch.site
+    alignment = align_by_vector_matching(
+        f_mean, w_mean, math.radians(site.latitude_deg), math.radians(site.longitude_deg),
+        math.radians(scenario.launch.azimuth_deg), h_m=site.height_m, t_s=start,
+        n_zonal=onboard.n_zonal)
+    nav = builder.AddNamedSystem(
+        "StrapdownNavigator",
+        StrapdownNavigator.on_pad(
+            onboard, alignment.q_LB, start, period_s=period, offset_s=start,
+            navigation_period_s=clock.period_s(r.onboard_clock_hz, r.strapdown_navigation_hz),
+            vertical_aiding_until_s=0.0 if ins.pad_vertical_aiding else None))
+    builder.Connect(plant.GetOutputPort("sensed_integrals"), imu.GetInputPort("sensed_integrals"))
+    builder.Connect(imu.GetOutputPort("measurement"), nav.GetInputPort("imu_measurement"))
+    return {"StrapdownImu": imu, "StrapdownNavigator": nav, "alignment": alignment}
+
+
+def add_platform_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
+                            frame: LaunchFrame) -> dict[str, object]:
+    """The GyroStabilizedPlatform and the PlatformNavigator (section III, Fig. 3 and 4)."""
+    r, ins = scenario.rates, scenario.ins
+    start = -scenario.launch.pad_hold_s
+    grade = ins.platform if ins.errors_enabled else PlatformGrade.errors_off()
+    period = clock.period_s(r.onboard_clock_hz, r.platform_hz)
+    platform = builder.AddNamedSystem(
+        "GyroStabilizedPlatform",
+        GyroStabilizedPlatform(grade, frame, period,
+                               element_rng(scenario.seed, "gyro_stabilized_platform"), start))
+    nav = builder.AddNamedSystem(
+        "PlatformNavigator",
+        PlatformNavigator.on_pad(
+            onboard_model(scenario, frame), grade, start, period_s=period, offset_s=start,
+            navigation_period_s=clock.period_s(r.onboard_clock_hz, r.platform_navigation_hz)))
+    builder.Connect(plant.GetOutputPort("sensed_integrals"),
+                    platform.GetInputPort("sensed_integrals"))
+    builder.Connect(plant.GetOutputPort("truth_state"), platform.GetInputPort("truth_state"))
+    builder.Connect(platform.GetOutputPort("measurement"),
+                    nav.GetInputPort("platform_measurement"))
+    return {"GyroStabilizedPlatform": platform, "PlatformNavigator": nav}
+
+
+def add_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
+                   frame: LaunchFrame) -> tuple[dict[str, object], object]:
+    """The navigation source the scenario names; returns (systems, its nav_solution port)."""
+    if scenario.navigation == "sins":
+        systems = add_strapdown_navigation(builder, scenario, plant, frame)
+        return systems, systems["StrapdownNavigator"].GetOutputPort("nav_solution")
+    if scenario.navigation == "gsp":
+        systems = add_platform_navigation(builder, scenario, plant, frame)
+        return systems, systems["PlatformNavigator"].GetOutputPort("nav_solution")
+    nav = builder.AddNamedSystem("PerfectNavigation", PerfectNavigation(frame))
+    builder.Connect(plant.GetOutputPort("truth_state"), nav.GetInputPort("truth_state"))
+    return {"PerfectNavigation": nav}, nav.GetOutputPort("nav_solution")
+
+
+def add_navigation_error_monitor(builder: DiagramBuilder, scenario: Scenario, plant,
+                                 nav_solution, frame: LaunchFrame) -> NavigationErrorMonitor:
+    """The error monitor of an inertial navigator, at the log period, lagging half a sample."""
+    r = scenario.rates
+    nav_hz = r.imu_hz if scenario.navigation == "sins" else r.platform_hz
+    lag = 0.5 * clock.period_s(r.onboard_clock_hz, nav_hz)
+    monitor = builder.AddNamedSystem(
+        "NavigationErrorMonitor",
+        NavigationErrorMonitor(frame, scenario.simulation.log_period_s,
+                               -scenario.launch.pad_hold_s, lag))
+    builder.Connect(plant.GetOutputPort("truth_state"), monitor.GetInputPort("truth_state"))
+    builder.Connect(nav_solution, monitor.GetInputPort("nav_solution"))
+    return monitor
+
+
 def add_closed_loop(builder: DiagramBuilder, scenario: Scenario, plant,
                     frame: LaunchFrame) -> dict[str, object]:
     """Navigation, guidance, autopilot and TVC actuator around the 6-DOF plant."""
@@ -217,7 +344,7 @@ def add_closed_loop(builder: DiagramBuilder, scenario: Scenario, plant,
         programme = trajectory_programme(scenario)
     else:
         programme = stage1_programme(scenario)
-    nav = builder.AddNamedSystem("PerfectNavigation", PerfectNavigation(frame))
+    systems, nav_solution = add_navigation(builder, scenario, plant, frame)
     guidance = builder.AddNamedSystem(
         "Guidance", Guidance(guidance_settings(scenario, frame), vehicle, programme, frame,
                              clock.period_s(clock_hz, r.guidance_hz), start + 0.5 * tick))
@@ -238,9 +365,8 @@ def add_closed_loop(builder: DiagramBuilder, scenario: Scenario, plant,
     tvc = builder.AddNamedSystem(
         "TvcActuator", TvcActuator(limits, clock.period_s(clock_hz, r.autopilot_hz),
                                    a.tvc_time_constant_s, start))
-    builder.Connect(plant.GetOutputPort("truth_state"), nav.GetInputPort("truth_state"))
-    builder.Connect(nav.GetOutputPort("nav_solution"), guidance.GetInputPort("nav_solution"))
-    builder.Connect(nav.GetOutputPort("nav_solution"), autopilot.GetInputPort("nav_solution"))
+    builder.Connect(nav_solution, guidance.GetInputPort("nav_solution"))
+    builder.Connect(nav_solution, autopilot.GetInputPort("nav_solution"))
     builder.Connect(guidance.GetOutputPort("guidance_command"),
                     autopilot.GetInputPort("guidance_command"))
     builder.Connect(guidance.GetOutputPort("engine_command"),
@@ -251,8 +377,11 @@ def add_closed_loop(builder: DiagramBuilder, scenario: Scenario, plant,
     builder.Connect(autopilot.GetOutputPort("racs_torque"), plant.GetInputPort("racs_torque"))
     _hold(builder, "no_attitude_command", msg.ATTITUDE_COMMAND,
           plant.GetInputPort("attitude_command"))
-    return {"PerfectNavigation": nav, "Guidance": guidance, "Autopilot": autopilot,
-            "TvcActuator": tvc}
+    if scenario.navigation != "perfect":
+        systems["NavigationErrorMonitor"] = add_navigation_error_monitor(
+            builder, scenario, plant, nav_solution, frame)
+    systems.update({"Guidance": guidance, "Autopilot": autopilot, "TvcActuator": tvc})
+    return systems
 
 
 def _hold(builder: DiagramBuilder, name: str, layout: msg.VectorLayout, port) -> None:
@@ -288,8 +417,13 @@ def build_diagram(scenario: Scenario) -> BuiltDiagram:
                                                                  scenario.rates.autopilot_hz))
         loggers["guidance"] = LogVectorOutput(
             systems["Guidance"].GetOutputPort("guidance_command"), builder, period)
+    if "NavigationErrorMonitor" in systems:
+        loggers["navigation_error"] = LogVectorOutput(
+            systems["NavigationErrorMonitor"].GetOutputPort("navigation_error"), builder,
+            period)
     for key, logger in loggers.items():
         logger.set_name(f"{key}_log")
     diagram = builder.Build()
     diagram.set_name(f"lvnav_{scenario.name}" if scenario.name else "lvnav")
-    return BuiltDiagram(diagram, scenario, params, frame, S0, systems, loggers)
+    alignment = systems.pop("alignment", None)
+    return BuiltDiagram(diagram, scenario, params, frame, S0, systems, loggers, alignment)

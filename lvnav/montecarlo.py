@@ -213,6 +213,11 @@ DEFAULT_FIELDS: dict[str, Field] = {
     "final_perigee_altitude_km": _orbit("perigee_altitude_km"),
     "final_apogee_altitude_km": _orbit("apogee_altitude_km"),
     "final_inclination_deg": _orbit("inclination_deg"),
+    # the navigation error at the 3rd stage's terminal point (runs that fly an INS)
+    "navigation_position_error_m": lambda s: s["navigation_error"]["position_m"],
+    "navigation_velocity_error_m_s": lambda s: s["navigation_error"]["velocity_m_s"],
+    "navigation_radius_error_m": lambda s: s["navigation_error"]["radius_m"],
+    "navigation_radius_error_abs_m": lambda s: abs(s["navigation_error"]["radius_m"]),
 }
 
 

@@ -28,6 +28,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from lvnav import clock
+from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 
 
 class ScenarioError(ValueError):
@@ -243,6 +244,24 @@ class AutopilotConfig:
 
 
 @dataclass
+class InsConfig:
+    """The inertial navigation systems (seed paper, section III): sensors and onboard software.
+
+    ``navigation`` (a top-level field of :class:`Scenario`) picks which navigator guidance flies
+    on; the grades of both inertial systems live here, whichever is flown.
+    """
+
+    errors_enabled: bool = True  # false: error-free sensors, leaving the algorithm's own error
+    onboard_model: str = "onboard"  # "onboard": the navigators' simpler model; "truth": the truth's
+    onboard_gravity_zonal_degree: int = 2  # the onboard model's gravity: 0 (central), 2, 3, 4
+    alignment_time_s: float = 300.0  # SINS pad alignment: averaging time ending at the run's start
+    pad_vertical_aiding: bool = True  # the pad's altitude holds the vertical channel until lift-off
+    strapdown_accelerometer: AccelerometerGrade = field(default_factory=AccelerometerGrade)
+    strapdown_gyro: GyroGrade = field(default_factory=GyroGrade)
+    platform: PlatformGrade = field(default_factory=PlatformGrade)
+
+
+@dataclass
 class Rates:
     """Onboard sample rates; each must be a whole number of onboard clock ticks."""
 
@@ -259,7 +278,8 @@ class Rates:
 @dataclass
 class Simulation:
     plant_mode: str = "kinematic"  # "kinematic" (attitude follows a programme) or "six_dof"
-    end_time_s: float = 600.0  # extended to 5 s past the last planned upper-stage burn
+    end_time_s: float = 600.0  # extended to 5 s past the last planned upper-stage burn ...
+    extend_past_injection: bool = True  # ... unless false: then the run stops at end_time_s
     integrator: str = "runge_kutta3"  # "runge_kutta2", "runge_kutta3" or "runge_kutta5"
     accuracy: float = 1e-7  # for the error-controlled integrators
     max_step_s: float = 0.1
@@ -272,6 +292,7 @@ class Scenario:
 
     name: str = ""
     seed: int = 0
+    navigation: str = "perfect"  # what guidance flies on: "perfect" (the truth), "gsp", "sins"
     launch: Launch = field(default_factory=Launch)
     target_orbit: TargetOrbit = field(default_factory=TargetOrbit)
     vehicle: Vehicle = field(default_factory=Vehicle)
@@ -280,11 +301,14 @@ class Scenario:
     open_loop: OpenLoopProgram = field(default_factory=OpenLoopProgram)
     guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
     autopilot: AutopilotConfig = field(default_factory=AutopilotConfig)
+    ins: InsConfig = field(default_factory=InsConfig)
     rates: Rates = field(default_factory=Rates)
     simulation: Simulation = field(default_factory=Simulation)
 
 
 PLANT_MODES = ("kinematic", "six_dof")
+NAVIGATION_SOURCES = ("perfect", "gsp", "sins")
+ONBOARD_MODELS = ("onboard", "truth")
 INTEGRATORS = ("runge_kutta2", "runge_kutta3", "runge_kutta5")
 STAGE_KINDS = ("solid", "liquid")
 
@@ -537,6 +561,8 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
     _validate_program(c, s.open_loop, s.vehicle)
     _validate_guidance(c, s.guidance, s.autopilot, s.vehicle)
     _validate_rates(c, s.rates)
+    c.one_of("navigation", s.navigation, NAVIGATION_SOURCES)
+    _validate_ins(c, s.ins)
     m = s.simulation
     c.one_of("simulation.plant_mode", m.plant_mode, PLANT_MODES)
     c.one_of("simulation.integrator", m.integrator, INTEGRATORS)
@@ -721,6 +747,27 @@ def _validate_guidance(c: _Checker, g: GuidanceConfig, a: AutopilotConfig, v: Ve
     c.positive(f"{p}.racs_max_torque_N_m", a.racs_max_torque_N_m)
     c.positive(f"{p}.racs_max_rate_deg_s", a.racs_max_rate_deg_s)
     c.within(f"{p}.tvc_time_constant_s", a.tvc_time_constant_s, 1e-3, 1.0)
+
+
+def _validate_ins(c: _Checker, ins: InsConfig) -> None:
+    c.one_of("ins.onboard_model", ins.onboard_model, ONBOARD_MODELS)
+    if ins.onboard_gravity_zonal_degree not in (0, 2, 3, 4):
+        c.fail("ins.onboard_gravity_zonal_degree",
+               f"must be 0, 2, 3 or 4, got {ins.onboard_gravity_zonal_degree!r}")
+    c.positive("ins.alignment_time_s", ins.alignment_time_s)
+    for name in ("strapdown_accelerometer", "strapdown_gyro", "platform"):
+        _validate_grade(c, f"ins.{name}", getattr(ins, name))
+
+
+def _validate_grade(c: _Checker, path: str, grade) -> None:
+    """A sensor grade checks itself (``__post_init__``); name the field that it rejects."""
+    names = [f.name for f in dataclasses.fields(grade)]
+    try:
+        type(grade)(**{name: getattr(grade, name) for name in names})
+    except (ValueError, TypeError) as e:
+        problem = str(e)
+        bad = [n for n in names if f".{n} " in problem or problem.startswith(f"{n} ")]
+        c.fail(f"{path}.{bad[0]}" if bad else path, problem)
 
 
 def _validate_rates(c: _Checker, r: Rates) -> None:

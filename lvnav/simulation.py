@@ -14,6 +14,7 @@ import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
 from lvnav import messages as msg
+from lvnav.analysis.navigation_error import error_at
 from lvnav.analysis.orbit import osculating_elements
 from lvnav.diagram import BuiltDiagram, build_diagram
 from lvnav.earth import A_M
@@ -40,6 +41,7 @@ class RunResult:
     tvc_at_limit: np.ndarray | None = None  # (n, 3): time, pitch and yaw limit flags
     guidance_t_s: np.ndarray | None = None
     guidance_command: np.ndarray | None = None
+    navigation_error: np.ndarray | None = None  # (n, NAVIGATION_ERROR.size), one row per t
 
 
 _AFTER_LAST_BURN_S = 5.0
@@ -87,7 +89,7 @@ def run(scenario: Scenario, progress=None) -> RunResult:
             progress(ev.t_s, end)
     simulator.AdvanceTo(end)
     guidance = built.systems.get("Guidance")
-    if guidance is not None:
+    if guidance is not None and scenario.simulation.extend_past_injection:
         # run on past the last planned upper-stage burn, so that the final orbit is the one
         # the injection leaves
         plan = guidance.GetOutputPort("injection_plan").Eval(
@@ -129,6 +131,9 @@ def run(scenario: Scenario, progress=None) -> RunResult:
         log = built.loggers["guidance"].FindLog(context)
         extras["guidance_t_s"] = log.sample_times().copy()
         extras["guidance_command"] = log.data().T.copy()
+    if "navigation_error" in built.loggers:
+        extras["navigation_error"] = _navigation_error_rows(
+            built.loggers["navigation_error"].FindLog(context).data().T)
     return RunResult(
         scenario=scenario,
         t_s=t.copy(),
@@ -142,6 +147,34 @@ def run(scenario: Scenario, progress=None) -> RunResult:
         built=built,
         **extras,
     )
+
+
+def _navigation_error_rows(data: np.ndarray) -> np.ndarray:
+    """The logged comparisons, each once (the logger may see one comparison twice)."""
+    ne = msg.NAVIGATION_ERROR
+    rows = data[data[:, ne.index("valid")] > 0.5]
+    _, first = np.unique(rows[:, ne.index("t")], return_index=True)
+    return rows[np.sort(first)].copy()
+
+
+def terminal_point_s(result: RunResult) -> tuple[str, float]:
+    """The 3rd stage's terminal point: (event name, time) of the last solid stage's
+    separation, where the paper measures the navigation accuracy."""
+    stages = result.built.params.timeline.solid_stages
+    name = result.scenario.vehicle.stages[len(stages) - 1].name.lower()
+    return f"{name}_separation", float(stages[-1].separation_s)
+
+
+def navigation_error_summary(result: RunResult) -> dict | None:
+    """The navigation error at the 3rd stage's terminal point (None without an INS)."""
+    if result.navigation_error is None or len(result.navigation_error) < 2:
+        return None
+    ne = msg.NAVIGATION_ERROR
+    name, t_sep = terminal_point_s(result)
+    at = error_at(result.navigation_error[:, ne.index("t")], result.navigation_error, t_sep)
+    if at is None:
+        return None
+    return {"event": name, "source": result.scenario.navigation, **at}
 
 
 def flight_events(result: RunResult) -> list[StageEvent]:
@@ -245,6 +278,7 @@ def summary(result: RunResult) -> dict:
         "scenario": result.scenario.name,
         "seed": result.scenario.seed,
         "plant_mode": result.scenario.simulation.plant_mode,
+        "navigation": result.scenario.navigation,
         "events": [{"name": e.name, "t_s": round(e.t_s, 3)} for e in events],
         "sim_time_s": result.sim_time_s,
         "wall_time_s": result.wall_time_s,
@@ -267,6 +301,9 @@ def summary(result: RunResult) -> dict:
             "predicted_perigee_altitude_km": (plan.predicted_perigee_radius_m - A_M) / 1e3,
             "predicted_apogee_altitude_km": (plan.predicted_apogee_radius_m - A_M) / 1e3,
         }
+    nav_error = navigation_error_summary(result)
+    if nav_error is not None:
+        out["navigation_error"] = nav_error
     if last is not None:
         out["last_event"] = {"name": last.name, "t_s": last.t_s,
                              **state_summary(result, result.event_states[last.name])}

@@ -14,6 +14,7 @@
 
 name: polar_700km
 seed: 1
+navigation: sins  # the strapdown unit; its grades are the defaults (see vv01_lares.yaml)
 
 launch:
   epoch_utc: "2012-02-13T10:00:00Z"  # the VV01 date and time, for a like-for-like sky

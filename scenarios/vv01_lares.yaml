@@ -14,6 +14,10 @@
 
 name: vv01_lares
 seed: 1
+# What guidance and the autopilot fly on: "sins" (Vega's avionics carry a strapdown inertial
+# reference unit), "gsp" (the paper's gyro-stabilized platform) or "perfect" (the truth, to
+# check guidance alone).
+navigation: sins
 
 launch:
   epoch_utc: "2012-02-13T10:00:00Z"  # [TL] lift-off 10:00:00 UTC (07:00 local)
@@ -239,6 +243,53 @@ autopilot:
   racs_max_torque_N_m: 300.0          # [EST] cold-gas RACS of the AVUM
   racs_max_rate_deg_s: 3.0
   tvc_time_constant_s: 0.03           # [EST]
+
+# The inertial systems of the seed paper's section III: the onboard software's settings and the
+# grades of both units (whichever "navigation" flies). Every grade value is [EST]: the class a
+# small launcher carries, not the data sheet of any one unit (lvnav/sensors/grades.py gives the
+# reasoning of each default).
+ins:
+  errors_enabled: true              # false: error-free sensors, the algorithms' own error
+  onboard_model: onboard            # "truth": the navigators use the truth's gravity field
+  onboard_gravity_zonal_degree: 2   # the onboard model's J2 (the truth flies J2..J4)
+  alignment_time_s: 300.0           # SINS gyrocompassing on the pad, ending at the run's start
+  pad_vertical_aiding: true         # the pad's altitude holds the vertical channel to lift-off
+  strapdown_accelerometer:          # tactical-grade triad (servo / quartz pendulous)
+    bias_ug: 100.0
+    vrw_m_s_per_sqrt_h: 0.03
+    markov_sigma_ug: 30.0
+    markov_time_s: 300.0
+    scale_factor_ppm: 200.0
+    misalignment_arcsec: 30.0
+    white_noise_only: false
+  strapdown_gyro:                   # tactical-grade triad (ring-laser or fibre-optic)
+    bias_deg_h: 1.0
+    arw_deg_per_sqrt_h: 0.05
+    markov_sigma_deg_h: 0.5
+    markov_time_s: 300.0
+    scale_factor_ppm: 100.0
+    misalignment_arcsec: 30.0
+    g_sensitivity_deg_h_per_g: 1.0
+    white_noise_only: false
+  platform:                         # gyro-stabilized platform and its integrating accelerometers
+    alignment_azimuth_sigma_arcsec: 120.0
+    alignment_horizon_sigma_arcsec: 60.0
+    alignment_vertical_sigma_arcsec: 60.0
+    free_drift_expected_deg_h: [0.3, -0.2, 0.25]
+    free_drift_sigma_deg_h: 1.0
+    acceleration_drift_expected_deg_h_per_g: [0.5, 0.5, 0.5]
+    acceleration_drift_sigma_deg_h_per_g: 1.0
+    unbalance_drift_expected_deg_h_per_g: [1.0, 1.0, 1.0]
+    unbalance_drift_sigma_deg_h_per_g: 2.5
+    rigidity_drift_expected_deg_h_per_g2: [0.0, 0.0, 0.0]
+    rigidity_drift_sigma_deg_h_per_g2: 0.1
+    accelerometer_misalignment_sigma_arcsec: 60.0
+    accelerometer_scale_factor_ppm: 300.0
+    accelerometer_bias_ug: 100.0
+    accelerometer_vrw_m_s_per_sqrt_h: 0.01
+    deadband_m_s: 1.0e-5
+    gimbal_angle_bias_sigma_arcsec: 20.0
+    gimbal_angle_noise_arcsec: 10.0
 
 rates:
   onboard_clock_hz: 100.0

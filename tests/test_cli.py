@@ -178,6 +178,28 @@ def test_run_writes_the_result_files(short_run):
         assert "<svg" in svg and svg.rstrip().endswith("</svg>")
 
 
+def test_the_ins_run_writes_the_navigation_error_figures_and_series(short_run):
+    """The reference scenario flies the SINS: the four figures of the paper's Fig. 6-9 and the
+    error series (with units) are written; before the terminal point the summary has no
+    navigation_error (it is measured at the Z9 separation)."""
+    s = json.loads((short_run / "summary.json").read_text(encoding="utf-8"))
+    assert s["navigation"] == "sins"
+    assert "navigation_error" not in s
+    for stem in ("navigation_error_x", "navigation_error_y", "navigation_error_z",
+                 "navigation_error_radius"):
+        assert (short_run / f"{stem}.png").read_bytes().startswith(PNG_MAGIC)
+        assert (short_run / f"{stem}.svg").exists()
+    data = read_timeseries(short_run / "navigation_error.nc")
+    t = data["time"]
+    assert t[0] == pytest.approx(0.0) and t[-1] == pytest.approx(39.5)
+    assert np.all(np.diff(t) == pytest.approx(0.5))
+    assert np.all(data["navigation_error.valid"] == 1.0)
+    dp = np.column_stack([data[f"navigation_error.dp_L_{i}"] for i in range(3)])
+    assert 0.0 < np.linalg.norm(dp[-1]) < 100.0  # 40 s of a tactical-grade SINS
+    with netcdf_file(str(short_run / "navigation_error.nc"), "r", mmap=False) as f:
+        assert f.variables["navigation_error.dp_L_0"].units.decode() == "m"
+
+
 def test_summary_of_a_short_flight(short_run):
     s = json.loads((short_run / "summary.json").read_text(encoding="utf-8"))
     assert s["seed"] == 7

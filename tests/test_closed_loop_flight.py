@@ -18,6 +18,8 @@ from lvnav import messages as msg
 from lvnav.scenario import load_scenario
 from lvnav.simulation import run, summary
 
+PERFECT = ["navigation=perfect"]  # guidance alone: the INS flights are in test_ins_flight.py
+
 VV01_TIMELINE = {"p80_separation": 114.8, "z23_separation": 202.3, "z9_ignition": 218.5,
                  "z9_separation": 347.1}
 
@@ -45,6 +47,7 @@ def test_first_stage_is_stable_through_maximum_dynamic_pressure(vv01):
     """Through max q with the design wind and its gust: small angle of attack, the nozzle never
     held at a limit, and the attitude tracks the programme."""
     s = copy.deepcopy(vv01)
+    s.navigation = "perfect"
     s.simulation.end_time_s = 112.0
     result = run(s)
     sm = summary(result)
@@ -60,14 +63,15 @@ def test_first_stage_is_stable_through_maximum_dynamic_pressure(vv01):
 
 @pytest.mark.slow
 def test_vv01_reaches_its_orbit_with_the_terminal_algorithm():
-    s = summary(run(load_scenario(SCENARIOS / "vv01_lares.yaml")))
+    s = summary(run(load_scenario(SCENARIOS / "vv01_lares.yaml", PERFECT)))
     _check_ascent(s)
     _check_orbit(s, 1450.0, 71.5)
 
 
 @pytest.mark.slow
 def test_vv01_reaches_its_orbit_with_the_traditional_algorithm():
-    scenario = load_scenario(SCENARIOS / "vv01_lares.yaml", ["guidance.algorithm=trajectory"])
+    scenario = load_scenario(SCENARIOS / "vv01_lares.yaml",
+                             ["guidance.algorithm=trajectory", *PERFECT])
     s = summary(run(scenario))
     _check_ascent(s)
     _check_orbit(s, 1450.0, 71.5)
@@ -75,7 +79,7 @@ def test_vv01_reaches_its_orbit_with_the_traditional_algorithm():
 
 @pytest.mark.slow
 def test_the_polar_mission_reaches_its_orbit():
-    s = summary(run(load_scenario(SCENARIOS / "polar_700km.yaml")))
+    s = summary(run(load_scenario(SCENARIOS / "polar_700km.yaml", PERFECT)))
     _check_ascent(s)
     _check_orbit(s, 700.0, 90.0)
 
@@ -92,7 +96,7 @@ def test_the_fourth_stage_absorbs_a_solid_stage_s_excess_or_missing_impulse():
             "dispersions.density_sigma=0", "dispersions.wind_speed_sigma=0"]
     energies, burn1 = [], []
     for seed in (1, 2):
-        result = run(load_scenario(SCENARIOS / "vv01_lares.yaml", base, seed=seed))
+        result = run(load_scenario(SCENARIOS / "vv01_lares.yaml", base + PERFECT, seed=seed))
         s = summary(result)
         _check_orbit(s, 1450.0, 71.5)
         x = result.event_states["z9_separation"]

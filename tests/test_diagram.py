@@ -4,6 +4,7 @@ import copy
 import pickle
 
 import numpy as np
+import pytest
 from conftest import REPO, SCENARIOS
 
 from lvnav.cli import graphviz_string
@@ -15,12 +16,25 @@ def _names(built):
     return sorted(system.get_name() for system in built.diagram.GetSystems())
 
 
-def test_closed_loop_systems_are_named_as_in_the_design(vv01):
-    built = build_diagram(vv01)
-    assert vv01.simulation.plant_mode == "six_dof"
-    assert _names(built) == sorted(["LaunchVehiclePlant", "PerfectNavigation", "Guidance",
-                                    "Autopilot", "TvcActuator", "no_attitude_command",
-                                    "truth_log", "flight_log", "tvc_log", "guidance_log"])
+NAVIGATION_SYSTEMS = {
+    "perfect": ["PerfectNavigation"],
+    "sins": ["StrapdownImu", "StrapdownNavigator", "NavigationErrorMonitor",
+             "navigation_error_log"],
+    "gsp": ["GyroStabilizedPlatform", "PlatformNavigator", "NavigationErrorMonitor",
+            "navigation_error_log"],
+}
+
+
+@pytest.mark.parametrize("navigation", sorted(NAVIGATION_SYSTEMS))
+def test_closed_loop_systems_are_named_as_in_the_design(vv01, navigation):
+    s = copy.deepcopy(vv01)
+    s.navigation = navigation
+    built = build_diagram(s)
+    assert s.simulation.plant_mode == "six_dof"
+    assert _names(built) == sorted(["LaunchVehiclePlant", "Guidance", "Autopilot",
+                                    "TvcActuator", "no_attitude_command", "truth_log",
+                                    "flight_log", "tvc_log", "guidance_log",
+                                    *NAVIGATION_SYSTEMS[navigation]])
     assert built.plant.get_name() == "LaunchVehiclePlant"
 
 

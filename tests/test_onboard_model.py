@@ -144,3 +144,19 @@ def test_reference_vectors(frame):
     az = KOUROU[3]
     np.testing.assert_allclose(w[[0, 2]] / math.hypot(w[0], w[2]),
                                [math.cos(az), -math.sin(az)], atol=1e-12)
+
+
+def test_pad_vertical_aiding_replaces_only_the_vertical_components(frame):
+    """Reference: the pad's own state (pad_state_L) and its up, Y of the Earth-carried pad
+    frame Lt (R_L_Lt): the vertical parts of the position and velocity become the pad's, the
+    horizontal parts are untouched."""
+    model = OnboardModel(frame)
+    t = -600.0
+    p_pad, v_pad = model.pad_state_L(t)
+    R = model.R_L_Lt(t)
+    up, east_ish = R[:, 1], R[:, 0]
+    p = p_pad + 7.0 * up + 30.0 * east_ish
+    v = v_pad - 0.2 * up + 0.5 * east_ish
+    p_aided, v_aided = model.pad_vertical_aiding(p, v, t)
+    np.testing.assert_allclose(p_aided, p_pad + 30.0 * east_ish, atol=1e-7)
+    np.testing.assert_allclose(v_aided, v_pad + 0.5 * east_ish, atol=1e-12)

@@ -320,6 +320,7 @@ def test_bad_seed_argument(seed):
 # ---------------------------------------------------------------------------------------------
 
 UNIT_SUFFIXES = ("_m", "_s", "_kg", "_deg", "_hz", "_N", "_m2", "_m_s", "_deg_s", "_km", "_Pa",
+                 "_ug", "_ppm", "_arcsec", "_deg_h", "_per_sqrt_h", "_per_g", "_per_g2",
                  "_kPa", "_K", "_rad", "_rad_s", "_m_s2", "_per_s", "_per_s2", "_N_m")
 
 # Float fields that are dimensionless (their meaning, and units where any, in their comment).

@@ -57,3 +57,37 @@ def trajectory_figure(t_s: np.ndarray, truth: np.ndarray, flight: np.ndarray, ev
     fig.suptitle(title)
     fig.tight_layout()
     return fig
+
+
+NAVIGATION_ERROR_FIGURES = (
+    ("navigation_error_x", "X error in INCS (m)", "dp_L", 0),
+    ("navigation_error_y", "Y error in INCS (m)", "dp_L", 1),
+    ("navigation_error_z", "Z error in INCS (m)", "dp_L", 2),
+    ("navigation_error_radius", "radius-vector error (m)", "radius", None),
+)
+"""The paper's Fig. 6 to 9: (file stem, axis label, NAVIGATION_ERROR group, component)."""
+
+
+def navigation_error_figures(errors: np.ndarray, events, title: str, t_max_s: float):
+    """The four figures of the seed paper's Fig. 6-9: the X, Y and Z position errors in INCS
+    and the radius-vector error against time, up to ``t_max_s`` (the 3rd stage's terminal
+    point). Returns [(stem, figure)]."""
+    ne = msg.NAVIGATION_ERROR
+    t = errors[:, ne.index("t")]
+    keep = t <= t_max_s
+    out = []
+    for stem, label, group, k in NAVIGATION_ERROR_FIGURES:
+        s = getattr(ne, group)
+        y = errors[keep, s.start + (k or 0)]
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        ax.plot(t[keep], y, lw=1.2)
+        for ev in events:
+            if "separation" in ev.name and ev.t_s <= t_max_s:
+                ax.axvline(ev.t_s, color="grey", lw=0.6, ls=":")
+        ax.set_xlabel("time from lift-off (s)")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"{title}: {label.split(' (')[0]}")
+        fig.tight_layout()
+        out.append((stem, fig))
+    return out

@@ -163,6 +163,21 @@ class OnboardModel:
         v_I = np.cross(w_IE_I, p_I)
         return self._frame.p_L_from_I(p_I), self._frame.v_L_from_I(v_I)
 
+    def pad_vertical_aiding(self, p_L, v_L, t_s):
+        """Replace the vertical components of (p_L, v_L) by the pad's at time t (on the pad).
+
+        The known pad altitude aids the vertical channel before lift-off: along the pad's up
+        (Y of the Earth-carried pad frame Lt, in L at time t) position and velocity are the
+        pad's, the horizontal components are left free (the Schuler loop stays unaided).
+        Without this a free inertial vertical channel diverges with the time constant
+        sqrt(r / 2 g) = 9.5 min, which a long pad hold would make visible. Returns new arrays.
+        """
+        p_pad, v_pad = self.pad_state_L(t_s)
+        up = self.R_L_Lt(t_s)[:, 1]
+        p = np.asarray(p_L, dtype=float)
+        v = np.asarray(v_L, dtype=float)
+        return (p - up * float(up @ (p - p_pad)), v - up * float(up @ (v - v_pad)))
+
     def specific_force_at_rest_E(self, p_E):
         """What an accelerometer at rest on the Earth senses, in E (m/s^2): -(g + centrifugal).
 

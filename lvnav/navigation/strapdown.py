@@ -320,6 +320,11 @@ class StrapdownNavigator(LeafSystem):
     the inertial L at the Earth's rotation, and the IMU senses the plumb-line specific force.
     t0_s must be the instant the IMU latched its first sample (the simulation's start).
 
+    Pad aiding: a free inertial vertical channel is unstable (time constant sqrt(r / 2 g), about
+    9.5 min); with ``vertical_aiding_until_s`` the pad's known altitude holds it until then
+    (lift-off), leaving the horizontal channels free. The paper's SINS starts a few seconds
+    before lift-off, where it makes no difference; a long pad hold needs it.
+
     Assumptions and limitations: S = B (no IMU mounting matrix or lever arm compensation); no
     compensation of the IMU's errors (the integration filter's job); the onboard model's
     gravity (J2 by default) against the truth's J2..J4; the coning and sculling algorithms
@@ -331,7 +336,8 @@ class StrapdownNavigator(LeafSystem):
 
     def __init__(self, onboard: OnboardModel, p0_L, v0_L, q0_LB, t0_s: float,
                  period_s: float = 0.01, offset_s: float | None = None,
-                 navigation_period_s: float | None = None, w0_IB_B=None):
+                 navigation_period_s: float | None = None, w0_IB_B=None,
+                 vertical_aiding_until_s: float | None = None):
         """
         Args:
             onboard: the onboard model (gravity g(X) and the frame transforms).
@@ -343,6 +349,10 @@ class StrapdownNavigator(LeafSystem):
             navigation_period_s: the navigation-equation step, s, a whole multiple of period_s;
                 default period_s (every sample). 1.0 gives the paper's 1 Hz.
             w0_IB_B: the body rate published before the first sample, rad/s; default zero.
+            vertical_aiding_until_s: before this time (s from lift-off) the vertical channel is
+                aided by the pad's known altitude at every navigation step
+                (:meth:`OnboardModel.pad_vertical_aiding`): the vehicle is on the pad. None
+                (default): never; 0.0 aids during a pad hold.
         """
         super().__init__()
         if not period_s > 0.0:
@@ -352,6 +362,8 @@ class StrapdownNavigator(LeafSystem):
         self._onboard = onboard
         self._period_s = float(period_s)
         self._t0_s = float(t0_s)
+        self._aiding_until_s = (-math.inf if vertical_aiding_until_s is None
+                                else float(vertical_aiding_until_s))
         offset = self._t0_s if offset_s is None else float(offset_s)
 
         q0 = np.asarray(q0_LB, dtype=float)
@@ -442,6 +454,8 @@ class StrapdownNavigator(LeafSystem):
         v_c = get("v_cycle_L")
         if n_cycle >= self._n_per_cycle:
             p, v, g = _translational_step(p_c, v_c, W, S, t - t_cycle, t_cycle, self._onboard)
+            if t < self._aiding_until_s:
+                p, v = (tuple(a.tolist()) for a in self._onboard.pad_vertical_aiding(p, v, t))
             xs[_S["p_cycle_L"]] = p
             xs[_S["v_cycle_L"]] = v
             xs[_S["g_hold_L"]] = g

@@ -245,6 +245,14 @@ class PlatformGrade:
     multiplies the specific force divided by g_0 (``STANDARD_GRAVITY_M_S2``); "per g2" the
     product of two such ratios.
 
+    The defaults are [EST] values of the class of platform the seed paper models: floated
+    mechanical gyros whose g-dependent drift (above all the unbalance driven by the thrust
+    along the vertical) dominates, levelled on the pad to about an arcminute. With them the
+    median radius-vector error at the 3rd stage's terminal point over 50 seeds is about 2 km,
+    the order of the paper's 3.1 km. A present-day navigation-grade platform is better in
+    every term (tenths to hundredths of deg/h and deg/h/g, 20 arcsec, 50 ug, 100 ppm) and
+    gives about 150 m; a scenario sets such a grade field by field.
+
     Attributes:
         alignment_azimuth_sigma_arcsec: azimuth alignment error dA (about the vertical Y_L),
             arcsec. [EST] 120 arcsec: optical azimuth transfer to the platform on the pad.

@@ -9,6 +9,7 @@ from lvnav import messages as msg
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import (
     ImuErrors,
+    corrupt_increment_sequence,
     corrupt_increments,
     draw_imu_errors,
     draw_markov_state,
@@ -121,6 +122,29 @@ class StrapdownImu(LeafSystem):
     def sample_rng(self, k: int) -> np.random.Generator:
         """The generator of sample ``k``'s noise (k = 0 for the first full increment)."""
         return np.random.default_rng(np.random.SeedSequence([self._noise_seed, int(k)]))
+
+    def samples_at_rest(self, f_B, w_IB_B, n: int, rng: np.random.Generator):
+        """n samples of this IMU (its own drawn errors) standing still before the run starts.
+
+        The pad alignment's measurements: at rest on the pad the specific force ``f_B``
+        (m/s^2) and the Earth's rate ``w_IB_B`` (rad/s) are constant in B, so each sample's true
+        increments are ``f_B h`` and ``w_IB_B h`` exactly (h = the period). The errors are this
+        run's (bias, scale factor, misalignment, g-sensitivity, noise); the noise comes from
+        ``rng`` (the alignment's own stream, not the flight's samples), with the Markov
+        states drawn stationary at the start of the averaging.
+
+        Returns (dv_S (n, 3) m/s, dtheta_S (n, 3) rad).
+        """
+        h = self._period_s
+        dv = np.tile(np.asarray(f_B, dtype=float) * h, (n, 1))
+        dtheta = np.tile(np.asarray(w_IB_B, dtype=float) * h, (n, 1))
+        markov0 = draw_markov_state(self._errors, rng)
+        dv_S, dtheta_S, _ = corrupt_increment_sequence(dv, dtheta, h, self._errors, markov0, rng)
+        return dv_S, dtheta_S
+
+    @property
+    def period_s(self) -> float:
+        return self._period_s
 
     # -- events ---------------------------------------------------------------------------
 

@@ -1,0 +1,105 @@
+"""The INS-only flight: guidance and the autopilot fly VV01 on the inertial navigators.
+
+With error-free sensors and the onboard model switched to the truth's (so that nothing but the
+navigation algorithm differs from the truth), each navigator's residual at the 3rd stage's
+terminal point is its own integration error: the issue's bounds are 1 m for the SINS at 100 Hz
+and 50 m for the GSP navigator at the paper's 1 Hz. Reference: the truth of the plant (the
+navigator's inputs are the plant's exact sensed integrals).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import REFERENCE
+
+from lvnav.diagram import build_diagram, launch_frame
+from lvnav.earth import OMEGA_E_RAD_S
+from lvnav.frames import rotmat_from_pitch_yaw_roll
+from lvnav.navigation.alignment import attitude_error_L
+from lvnav.navigation.strapdown import NAVIGATOR_STATE
+from lvnav.scenario import load_scenario
+from lvnav.simulation import run, summary
+
+ASCENT = ["simulation.end_time_s=350", "simulation.extend_past_injection=false"]
+ERROR_FREE = ["ins.errors_enabled=false", "ins.onboard_model=truth"]
+KEYS = {"event", "source", "t_s", "position_m", "velocity_m_s", "radius_m", "position_L_m",
+        "velocity_L_m_s"}
+
+
+def _nav_error(navigation: str, extra: list[str]) -> dict:
+    s = summary(run(load_scenario(REFERENCE, [f"navigation={navigation}", *ASCENT, *extra])))
+    ne = s["navigation_error"]
+    assert set(ne) == KEYS
+    assert ne["event"] == "z9_separation" and ne["source"] == navigation
+    assert ne["t_s"] == pytest.approx(347.1, abs=1e-6)
+    return ne
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("navigation, bound_m, bound_m_s", [("sins", 1.0, 0.01),
+                                                            ("gsp", 50.0, 0.5)])
+def test_error_free_navigator_follows_the_truth_to_the_terminal_point(navigation, bound_m,
+                                                                       bound_m_s):
+    ne = _nav_error(navigation, ERROR_FREE)
+    assert ne["position_m"] < bound_m
+    assert ne["velocity_m_s"] < bound_m_s
+    assert abs(ne["radius_m"]) <= ne["position_m"] + 1e-9
+
+
+@pytest.mark.slow
+def test_the_onboard_model_s_share_of_the_error_is_isolated_by_the_switch():
+    """Error-free sensors with the onboard J2 gravity against the truth's J2..J4: the error is
+    then the onboard model's (the omitted J3, J4: metres over the ascent, onboard_model.py)."""
+    truth_model = _nav_error("sins", ERROR_FREE)
+    onboard = _nav_error("sins", ["ins.errors_enabled=false"])
+    assert 1.0 < onboard["position_m"] < 50.0
+    assert onboard["position_m"] > 20.0 * truth_model["position_m"]
+
+
+def _aligned(overrides: list[str]):
+    s = load_scenario(REFERENCE, ["navigation=sins", *overrides])
+    built = build_diagram(s)
+    # the plant's attitude at the run's start (lift-off here: L and Lt coincide)
+    R_true = rotmat_from_pitch_yaw_roll(math.pi / 2, 0.0, 0.0)
+    nav = built.systems["StrapdownNavigator"]
+    assert built.alignment is not None and built.alignment.t_s == 0.0
+    np.testing.assert_allclose(nav.initial_state()[NAVIGATOR_STATE.q_LB], built.alignment.q_LB)
+    return built, attitude_error_L(built.alignment.R_LB, R_true), math.radians(
+        s.launch.site.latitude_deg)
+
+
+def test_the_wired_alignment_is_exact_with_error_free_sensors_and_the_truth_s_plumb_line():
+    """Reference: TRIAD of exact vectors returns the exact attitude (test_alignment.py); here
+    through the diagram: the IMU's own at-rest samples, the truth's gravity for the onboard
+    plumb line."""
+    _, err, _ = _aligned(ERROR_FREE)
+    assert np.max(np.abs(err)) < 1e-12
+
+
+def test_the_wired_alignment_turns_the_azimuth_by_an_east_gyro_bias_over_the_earth_rate():
+    """Reference: the closed form atan(b_E / (omega_E cos lat + b_N)) (test_alignment.py): a gyro
+    triad with a bias only (drawn by the IMU), averaged over the alignment time; the east
+    component of the drawn bias sets the azimuth error about the vertical Y_L."""
+    built, err, lat = _aligned(["ins.onboard_model=truth",
+                                "ins.strapdown_accelerometer.bias_ug=0",
+                                "ins.strapdown_accelerometer.vrw_m_s_per_sqrt_h=0",
+                                "ins.strapdown_accelerometer.markov_sigma_ug=0",
+                                "ins.strapdown_accelerometer.scale_factor_ppm=0",
+                                "ins.strapdown_accelerometer.misalignment_arcsec=0",
+                                "ins.strapdown_gyro.arw_deg_per_sqrt_h=0",
+                                "ins.strapdown_gyro.markov_sigma_deg_h=0",
+                                "ins.strapdown_gyro.scale_factor_ppm=0",
+                                "ins.strapdown_gyro.misalignment_arcsec=0",
+                                "ins.strapdown_gyro.g_sensitivity_deg_h_per_g=0"])
+    b_B = built.systems["StrapdownImu"].errors.bias_gyro_S  # S = B
+    R_LB = rotmat_from_pitch_yaw_roll(math.pi / 2, 0.0, 0.0)  # the truth on the pad
+    frame, _ = launch_frame(built.scenario)
+    east_L = frame.v_L_from_I(np.cross([0.0, 0.0, 1.0], frame.p_IL_I))
+    east_L /= np.linalg.norm(east_L)
+    north_L = np.cross([0.0, 1.0, 0.0], east_L)  # Y_L is the pad's up at lift-off
+    b_east, b_north = float(east_L @ (R_LB @ b_B)), float(north_L @ (R_LB @ b_B))
+    expected = math.atan(b_east / (OMEGA_E_RAD_S * math.cos(lat) + b_north))
+    assert abs(b_east) > 1e-7  # the draw has an east component worth testing
+    assert abs(err[1]) == pytest.approx(abs(expected), rel=0.01)
+    assert math.hypot(err[0], err[2]) < 1e-3 * abs(err[1])  # the level stays exact
