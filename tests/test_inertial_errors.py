@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from lvnav.analysis.allan import (
+    AllanCurve,
     allan_deviation,
     log_spaced_taus,
     markov_allan_variance,
@@ -290,3 +291,36 @@ def test_markov_term_in_the_increments_matches_its_closed_form():
     curve = allan_deviation(w_S[:, 1], DT, np.logspace(-1, math.log10(30.0), 15))
     expected = np.sqrt(markov_allan_variance(curve.tau_s, gyro.markov_sigma_si, 1.0))
     assert np.all(np.abs(curve.adev / expected - 1.0) < 0.10)
+
+
+def test_default_grade_noise_has_the_promised_random_walk_and_bias_instability():
+    """Reference: the closed-form Allan deviation of white noise plus a first-order Markov
+    process (IEEE Std 952; lvnav.analysis.allan.markov_allan_variance) of the *default* grades,
+    against 2^20 samples at 10 Hz (29 h, 350 correlation times) of the IMU's own generator:
+    the whole curve within 10 % up to tau = 1 % of the record, the random-walk coefficient
+    within 10 % of the grade's, and the bias instability (the curve's lowest point over that
+    range / 0.664; with these grades the Markov shoulder keeps the curve falling, so the
+    lowest point is at the range's end) within 10 % of the closed form's."""
+    accel, gyro = AccelerometerGrade(), GyroGrade()
+    dt, n = 0.1, 2**20
+    e = _errors(accel, gyro, seed=41)
+    dv = np.tile([G0 * dt, 0.0, 0.0], (n, 1))
+    dtheta = np.zeros((n, 3))
+    state0 = draw_markov_state(e, np.random.default_rng(42))
+    dv_S, dtheta_S, _ = corrupt_increment_sequence(dv, dtheta, dt, e, state0,
+                                                   np.random.default_rng(43))
+    taus = log_spaced_taus(dt, n, max_fraction=0.01)
+    for rate, white, sigma, T in ((dtheta_S[:, 2] / dt, gyro.arw_si, gyro.markov_sigma_si,
+                                   gyro.markov_time_s),
+                                  (dv_S[:, 1] / dt, accel.vrw_si, accel.markov_sigma_si,
+                                   accel.markov_time_s)):
+        curve = allan_deviation(rate, dt, taus)
+        tau = curve.tau_s
+        closed = AllanCurve(tau, np.sqrt(white * white / tau + markov_allan_variance(tau, sigma,
+                                                                                    T)))
+        assert np.all(np.abs(curve.adev / closed.adev - 1.0) < 0.10)
+        assert random_walk_coefficient(curve) == pytest.approx(white, rel=0.10)
+        # the lowest point over the range (bias_instability's first-minimum rule would stop at
+        # a ripple of the simulated curve: here there is no floor before the range's end)
+        b, expected_b = curve.adev.min() / 0.664, closed.adev.min() / 0.664
+        assert b == pytest.approx(expected_b, rel=0.10)

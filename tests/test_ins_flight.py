@@ -103,3 +103,25 @@ def test_the_wired_alignment_turns_the_azimuth_by_an_east_gyro_bias_over_the_ear
     assert abs(b_east) > 1e-7  # the draw has an east component worth testing
     assert abs(err[1]) == pytest.approx(abs(expected), rel=0.01)
     assert math.hypot(err[0], err[2]) < 1e-3 * abs(err[1])  # the level stays exact
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("navigation", ["sins", "gsp"])
+def test_with_the_default_grades_the_error_grows_monotonically_to_the_terminal_point(navigation):
+    """The paper's Fig. 6-9 and Conclusion 2: INS-only errors "monotonically increase in all
+    the coordinates and reach considerable values at the end of the powered flight phase".
+    The scenario's own seed, the default grades: the 3D position error never decreases from
+    10 s on (the logged comparisons, every 0.5 s) and reaches hundreds of metres to kilometres
+    at the Z9 separation (the 50-seed medians are in the issue's closing note)."""
+    from lvnav import messages as msg
+
+    result = run(load_scenario(REFERENCE, [f"navigation={navigation}", *ASCENT]))
+    ne = msg.NAVIGATION_ERROR
+    rows = result.navigation_error
+    t = rows[:, ne.index("t")]
+    keep = (t >= 10.0) & (t <= 347.1)
+    norm = np.linalg.norm(rows[keep][:, ne.dp_L], axis=1)
+    assert np.all(np.diff(norm) >= 0.0)
+    terminal = summary(result)["navigation_error"]
+    assert 100.0 < terminal["position_m"] < 1e5
+    assert terminal["position_m"] > 20.0 * norm[0]
