@@ -245,3 +245,210 @@ NAVIGATION_ERROR = VectorLayout(
     ],
 )
 """The navigation error at one instant: the `NavigationErrorMonitor` `navigation_error` port."""
+
+# -- GPS ----------------------------------------------------------------------------------------
+
+
+def _frozen_int(a) -> np.ndarray:
+    out = np.array(a, dtype=np.int64).reshape(-1)
+    out.setflags(write=False)
+    return out
+
+
+def _frozen_bool(a) -> np.ndarray:
+    out = np.array(a, dtype=bool).reshape(-1)
+    out.setflags(write=False)
+    return out
+
+
+def _frozen_rows(a, n: int) -> np.ndarray:
+    out = np.array(a, dtype=float).reshape(n, 3)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class GpsSatellites:
+    """The GPS satellites at one instant: the `GpsConstellation` `satellites` port.
+
+    One element per satellite of the constellation (index i is PRN ``prn[i]``, in PRN order).
+    Positions and velocities are in E (ECEF, WGS 84), velocities relative to E, at the
+    instant (week, seconds) itself; clocks follow IS-GPS-200 (GPS time = satellite time -
+    clock_s). "Broadcast" is what the navigation message (or almanac) says; "true" adds this
+    run's ephemeris and clock errors: the signal comes from the true satellite, the receiver
+    reports the broadcast one.
+
+    ``evaluate`` gives the same satellites at other instants with the
+    same ephemeris records (the receiver's transmit times): ``at_offsets``.
+    """
+
+    t_s: float  # time from lift-off of the instant
+    gps_week: int  # full GPS week of the instant
+    gps_seconds: float  # seconds of that week, GPS time
+    prn: np.ndarray  # (n,) int
+    healthy: np.ndarray  # (n,) bool: the record in force says healthy, and one is close enough
+    p_E: np.ndarray  # (n, 3) broadcast position, m
+    v_E: np.ndarray  # (n, 3) broadcast velocity relative to E, m/s
+    clock_s: np.ndarray  # (n,) broadcast clock offset, s (relativistic term and T_GD included)
+    clock_drift: np.ndarray  # (n,) its rate, s/s
+    p_true_E: np.ndarray  # (n, 3) true position, m
+    v_true_E: np.ndarray  # (n, 3) true velocity relative to E, m/s
+    clock_true_s: np.ndarray  # (n,) true clock offset, s
+    clock_drift_true: np.ndarray  # (n,) s/s
+    ion_alpha: np.ndarray | None = None  # Klobuchar alpha_0..3 of the navigation message
+    ion_beta: np.ndarray | None = None  # Klobuchar beta_0..3
+    evaluate: object = None  # callable (index, dt_s) -> GpsSatellites; see at_offsets
+
+    def __deepcopy__(self, memo):  # immutable: Drake's copies of a port value may share it
+        return self
+
+    def __len__(self):
+        return int(self.prn.size)
+
+    @classmethod
+    def make(cls, t_s, gps_week, gps_seconds, prn, healthy, p_E, v_E, clock_s, clock_drift,
+             p_true_E=None, v_true_E=None, clock_true_s=None, clock_drift_true=None,
+             ion_alpha=None, ion_beta=None, evaluate=None):
+        """Read-only copies of the arrays; the true states default to the broadcast ones."""
+        prn = _frozen_int(prn)
+        n = prn.size
+        p = _frozen_rows(p_E, n)
+        v = _frozen_rows(v_E, n)
+        clk = _frozen(np.reshape(clock_s, n))
+        drift = _frozen(np.reshape(clock_drift, n))
+        return cls(
+            float(t_s), int(gps_week), float(gps_seconds), prn, _frozen_bool(healthy), p, v,
+            clk, drift,
+            p if p_true_E is None else _frozen_rows(p_true_E, n),
+            v if v_true_E is None else _frozen_rows(v_true_E, n),
+            clk if clock_true_s is None else _frozen(np.reshape(clock_true_s, n)),
+            drift if clock_drift_true is None else _frozen(np.reshape(clock_drift_true, n)),
+            None if ion_alpha is None else _frozen(ion_alpha),
+            None if ion_beta is None else _frozen(ion_beta),
+            evaluate,
+        )
+
+    def at_offsets(self, index, dt_s) -> "GpsSatellites":
+        """Satellites ``index`` (positions in this message) each at its own instant t + dt_s[i]
+        (s), with the ephemeris records in force at t; its ``t_s`` and GPS time are those of t.
+        """
+        if self.evaluate is None:
+            raise ValueError("these satellite states carry no ephemeris to evaluate")
+        return self.evaluate(np.asarray(index, dtype=np.int64),
+                             np.asarray(dt_s, dtype=float))
+
+
+GPS_SATELLITES_NONE = GpsSatellites.make(0.0, 0, 0.0, [], [], np.zeros((0, 3)),
+                                         np.zeros((0, 3)), [], [])
+"""An empty constellation (the model value of ``satellites`` ports)."""
+
+
+@dataclass(frozen=True, eq=False)
+class GpsObservables:
+    """One receiver epoch: the `GpsReceiver` `observables` port.
+
+    One element per tracked satellite, in PRN order. The epoch is the true GPS time of
+    reception (the receiver clock's bias is in the pseudoranges, not in the time tag). The
+    satellite states are the broadcast ones (what the receiver decodes) at the signal's
+    transmit time, in E *at the transmit time*: the user applies the Earth's rotation during
+    the signal's flight (Sagnac) itself. Pseudorange rates are what a frequency-lock loop's
+    Doppler gives (positive when the range grows).
+    """
+
+    t_s: float  # time from lift-off of the epoch (nan: no epoch yet)
+    gps_week: int
+    gps_seconds: float
+    prn: np.ndarray  # (n,) int
+    pseudorange_m: np.ndarray  # (n,) m
+    pseudorange_rate_m_s: np.ndarray  # (n,) m/s
+    sat_p_E: np.ndarray  # (n, 3) broadcast satellite position at transmit time, m
+    sat_v_E: np.ndarray  # (n, 3) broadcast satellite velocity relative to E, m/s
+    sat_clock_s: np.ndarray  # (n,) broadcast satellite clock offset at transmit time, s
+    sat_clock_drift: np.ndarray  # (n,) s/s
+    cn0_dbhz: np.ndarray  # (n,) carrier-to-noise density, dB-Hz
+    sigma_pseudorange_m: np.ndarray  # (n,) the code loop's thermal-noise sigma (from C/N0), m
+    sigma_rate_m_s: np.ndarray  # (n,) the frequency loop's thermal-noise sigma, m/s
+    ion_alpha: np.ndarray | None = None  # Klobuchar coefficients decoded from the message
+    ion_beta: np.ndarray | None = None
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __len__(self):
+        return int(self.prn.size)
+
+    @property
+    def valid(self) -> bool:
+        """True once an epoch has been measured (it may still track no satellite)."""
+        return bool(np.isfinite(self.t_s))
+
+    @classmethod
+    def make(cls, t_s, gps_week, gps_seconds, prn, pseudorange_m, pseudorange_rate_m_s,
+             sat_p_E, sat_v_E, sat_clock_s, sat_clock_drift, cn0_dbhz=None,
+             sigma_pseudorange_m=None, sigma_rate_m_s=None, ion_alpha=None, ion_beta=None):
+        """Read-only copies; missing C/N0 and sigmas default to 45 dB-Hz, 1 m and 0.1 m/s."""
+        prn = _frozen_int(prn)
+        n = prn.size
+
+        def vec(a, default):
+            return _frozen(np.full(n, default) if a is None else np.reshape(a, n))
+
+        return cls(
+            float(t_s), int(gps_week), float(gps_seconds), prn,
+            vec(pseudorange_m, 0.0), vec(pseudorange_rate_m_s, 0.0),
+            _frozen_rows(sat_p_E, n), _frozen_rows(sat_v_E, n),
+            vec(sat_clock_s, 0.0), vec(sat_clock_drift, 0.0), vec(cn0_dbhz, 45.0),
+            vec(sigma_pseudorange_m, 1.0), vec(sigma_rate_m_s, 0.1),
+            None if ion_alpha is None else _frozen(ion_alpha),
+            None if ion_beta is None else _frozen(ion_beta),
+        )
+
+
+GPS_OBSERVABLES_NONE = GpsObservables.make(float("nan"), 0, 0.0, [], [], [], np.zeros((0, 3)),
+                                           np.zeros((0, 3)), [], [])
+"""No epoch yet: the model value of ``observables`` ports."""
+
+
+@dataclass(frozen=True, eq=False)
+class GpsSolution:
+    """A GPS position-velocity-time solution: the `GpsNavigator` `gps_solution` port.
+
+    The receiver's own navigation (least squares of one epoch, or its Kalman filter), in E.
+    The covariance is that of the 8 states (p_E m, v_E m/s, c * clock bias m, c * clock drift
+    m/s); the DOPs are those of the geometry used (unit weights, local ENU).
+    """
+
+    t_s: float  # time of validity (the receiver epoch), from lift-off
+    gps_week: int
+    gps_seconds: float
+    p_E: np.ndarray  # (3,) antenna position in E, m
+    v_E: np.ndarray  # (3,) its velocity relative to E, in E, m/s
+    clock_bias_s: float  # receiver clock bias, s (receiver time - GPS time)
+    clock_drift: float  # its rate, s/s
+    covariance: np.ndarray  # (8, 8) of (p_E, v_E, c bias, c drift)
+    gdop: float = float("nan")
+    pdop: float = float("nan")
+    hdop: float = float("nan")
+    vdop: float = float("nan")
+    tdop: float = float("nan")
+    n_satellites: int = 0  # satellites used
+    valid: bool = True
+    source: str = ""  # "gps_ls" (one epoch) or "gps_kf" (the receiver's filter)
+
+    def __deepcopy__(self, memo):
+        return self
+
+    @classmethod
+    def make(cls, t_s, gps_week, gps_seconds, p_E, v_E, clock_bias_s, clock_drift, covariance,
+             dops=(float("nan"),) * 5, n_satellites=0, valid=True, source=""):
+        """Read-only copies; ``dops`` is (GDOP, PDOP, HDOP, VDOP, TDOP)."""
+        g, p, h, v, t = (float(d) for d in dops)
+        return cls(float(t_s), int(gps_week), float(gps_seconds), _frozen(p_E), _frozen(v_E),
+                   float(clock_bias_s), float(clock_drift),
+                   _frozen(np.reshape(covariance, (8, 8))), g, p, h, v, t, int(n_satellites),
+                   bool(valid), source)
+
+
+GPS_SOLUTION_INVALID = GpsSolution.make(float("nan"), 0, 0.0, np.zeros(3), np.zeros(3), 0.0,
+                                        0.0, np.zeros((8, 8)), valid=False, source="none")
+"""No GPS solution yet: the model value of ``gps_solution`` ports."""

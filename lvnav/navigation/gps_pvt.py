@@ -1,0 +1,568 @@
+"""The GPS receiver's own navigation: least-squares PVT of one epoch, and its Kalman filter.
+
+The "first filter" of a loosely coupled system (seed paper, section II: "such systems usually
+use two filters: the first one is a part of the satellite receiver, and the second one is used
+for co-operative processing of information"). Plain functions and a plain class, and the
+:class:`GpsNavigator` system around them.
+
+Measurement model (the receiver software's, the same for both estimators). For satellite i,
+with the broadcast position p_s and velocity v_s at the transmit time, in E at that time, and
+the estimated state x = (p, v, b, d) (receiver position m and velocity m/s in E, c * clock bias
+m, c * clock drift m/s):
+
+    tau = |R_z(omega_e tau) p_s - p| / c                   (iterated: Sagnac, light time)
+    P_i    = |R_z(omega_e tau) p_s - p| + b - c dt_s + I + T
+    Pdot_i = k u . (V_s - omega_e x p) - k u . v + d - c ddt_s,   k = 1 / (1 + u . V_s / c)
+
+with u the unit line of sight, V_s = R_z(omega_e tau)(v_s + omega_e x p_s) the satellite's
+inertial velocity in E at reception, I the broadcast Klobuchar delay scaled by the Chapman
+height factor and T the Saastamoinen delay at the estimated position (each optional). The
+pseudorange-rate partials with respect to position (about 2e-4 (m/s)/m) are neglected.
+
+Covariance and DOPs: the pseudorange weights are 1 / (sigma_thermal^2 + URE^2), with the
+thermal sigma the receiver reports from C/N0 and URE a budget for the rest (ephemeris, clock,
+atmosphere residuals, multipath); the DOPs are the unit-weight ones of the geometry used,
+position in the local ENU frame.
+
+Imports: only the GPS user algorithms of :mod:`lvnav.sensors.gps` (IS-GPS-200 constants, the
+Klobuchar and Saastamoinen models, the Chapman height factor, the DOP of a geometry and the
+clock's process noise), never a sensor system (DESIGN section 4).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from lvnav import messages as msg
+from lvnav.frames import geodetic_from_xyz
+from lvnav.sensors.gps.atmosphere_delays import tropospheric_delay_m
+from lvnav.sensors.gps.constants import OMEGA_DOT_E, C
+from lvnav.sensors.gps.receiver_model import (
+    TCXO,
+    clock_process_noise,
+    ionospheric_delay_m,
+)
+from lvnav.sensors.gps.visibility import dilution_of_precision, enu_axes_E
+
+N_STATES = 8
+"""x = (p_E (3) m, v_E (3) m/s, c * clock bias m, c * clock drift m/s)."""
+
+_P, _V, _B, _D = slice(0, 3), slice(3, 6), 6, 7
+_NAN5 = (float("nan"),) * 5
+
+
+class _Geometry(NamedTuple):
+    rho: np.ndarray  # geometric range, m
+    u: np.ndarray  # unit line of sight, E at reception
+    V_s: np.ndarray  # satellite inertial velocity, E at reception
+    k: np.ndarray  # 1 / (1 + u . V_s / c)
+
+
+def _rotate(p, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    out = p.copy()
+    out[:, 0] = c * p[:, 0] + s * p[:, 1]
+    out[:, 1] = -s * p[:, 0] + c * p[:, 1]
+    return out
+
+
+def _geometry(obs, p) -> _Geometry:
+    p_s = np.asarray(obs.sat_p_E, dtype=float)
+    v_s = np.asarray(obs.sat_v_E, dtype=float)
+    tau = np.linalg.norm(p_s - p, axis=1) / C
+    for _ in range(2):
+        d = _rotate(p_s, OMEGA_DOT_E * tau) - p
+        rho = np.sqrt(np.einsum("ij,ij->i", d, d))
+        tau = rho / C
+    u = d / rho[:, None]
+    w = OMEGA_DOT_E
+    v_in = v_s + np.stack([-w * p_s[:, 1], w * p_s[:, 0], np.zeros(len(p_s))], axis=1)
+    V_s = _rotate(v_in, w * tau)
+    k = 1.0 / (1.0 + np.einsum("ij,ij->i", u, V_s) / C)
+    return _Geometry(rho, u, V_s, k)
+
+
+def atmospheric_corrections(obs, p_E, ionosphere=True, troposphere=True):
+    """The modelled ionospheric and tropospheric delays (m, each (n,)) at an estimated
+    position: Klobuchar (the message's coefficients) times the Chapman height factor, and
+    Saastamoinen with the standard atmosphere; zeros where switched off, without coefficients,
+    or for a position far from the Earth's surface (|p| < 6000 km: not yet converged)."""
+    n = len(obs)
+    zero = np.zeros(n)
+    p = np.asarray(p_E, dtype=float)
+    if not (ionosphere or troposphere) or np.linalg.norm(p) < 6.0e6:
+        return zero, zero
+    lat, lon, h = geodetic_from_xyz(float(p[0]), float(p[1]), float(p[2]))
+    east, north, up = enu_axes_E(lat, lon)
+    d = np.asarray(obs.sat_p_E, dtype=float) - p
+    u = d / np.linalg.norm(d, axis=1, keepdims=True)
+    el = np.arcsin(np.clip(u @ up, -1.0, 1.0))
+    iono = zero
+    if ionosphere and obs.ion_alpha is not None and obs.ion_beta is not None:
+        az = np.arctan2(u @ east, u @ north)
+        iono = ionospheric_delay_m(obs.ion_alpha, obs.ion_beta, lat, lon, h, el, az,
+                                   obs.gps_seconds)
+    tropo = tropospheric_delay_m(el, h, lat) if troposphere else zero
+    return iono, tropo
+
+
+def predicted_measurements(obs, x, iono_m=0.0, tropo_m=0.0):
+    """Predicted pseudoranges and rates at state x (module docstring), and their Jacobians.
+
+    Returns:
+        (P_hat (n,) m, Pdot_hat (n,) m/s, H_P (n, 8), H_Pdot (n, 8), u_E (n, 3)).
+    """
+    x = np.asarray(x, dtype=float)
+    p, v = x[_P], x[_V]
+    g = _geometry(obs, p)
+    sat_clock = np.asarray(obs.sat_clock_s, dtype=float)
+    sat_drift = np.asarray(obs.sat_clock_drift, dtype=float)
+    P_hat = g.rho + x[_B] - C * sat_clock + iono_m + tropo_m
+    w = OMEGA_DOT_E
+    V_r = v + np.array([-w * p[1], w * p[0], 0.0])
+    Pdot_hat = g.k * np.einsum("ij,ij->i", g.u, g.V_s - V_r) + x[_D] - C * sat_drift
+    n = len(obs)
+    H_P = np.zeros((n, N_STATES))
+    H_P[:, _P] = -g.u
+    H_P[:, _B] = 1.0
+    H_D = np.zeros((n, N_STATES))
+    H_D[:, _V] = -g.k[:, None] * g.u
+    H_D[:, _D] = 1.0
+    return P_hat, Pdot_hat, H_P, H_D, g.u
+
+
+def _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s):
+    s_p = np.sqrt(np.asarray(obs.sigma_pseudorange_m, dtype=float) ** 2 + ure_sigma_m**2)
+    s_d = np.sqrt(np.asarray(obs.sigma_rate_m_s, dtype=float) ** 2 + rate_sigma_floor_m_s**2)
+    return s_p, s_d
+
+
+def geometry_dops(obs, p_E):
+    """Unit-weight (GDOP, PDOP, HDOP, VDOP, TDOP) of the satellites of ``obs`` seen from
+    p_E (ENU at p_E)."""
+    p = np.asarray(p_E, dtype=float)
+    if len(obs) < 4 or np.linalg.norm(p) < 1.0:
+        return _NAN5
+    u = _geometry(obs, p).u
+    lat, lon, _ = geodetic_from_xyz(float(p[0]), float(p[1]), float(p[2]))
+    return dilution_of_precision(u, lat, lon)
+
+
+class PvtResult(NamedTuple):
+    """A least-squares PVT.
+
+    Attributes:
+        solution: the ``GpsSolution`` (source "gps_ls"; invalid below four satellites or if
+            the iteration did not converge).
+        residuals_m: (n,) pseudorange residuals (measured - predicted) at the solution, m.
+        rate_residuals_m_s: (n,) pseudorange-rate residuals, m/s.
+        iterations: Gauss-Newton iterations of the position.
+        converged: the position step fell below the tolerance.
+    """
+
+    solution: msg.GpsSolution
+    residuals_m: np.ndarray
+    rate_residuals_m_s: np.ndarray
+    iterations: int
+    converged: bool
+
+
+def _invalid(obs, x=None, source="gps_ls"):
+    x = np.zeros(N_STATES) if x is None else x
+    return msg.GpsSolution.make(obs.t_s, obs.gps_week, obs.gps_seconds, x[_P], x[_V],
+                                x[_B] / C, x[_D] / C, np.zeros((8, 8)), n_satellites=len(obs),
+                                valid=False, source=source)
+
+
+def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor_m_s=0.0,
+                      weighted=True, correct_ionosphere=True, correct_troposphere=True,
+                      max_iterations=12, tolerance_m=1e-4) -> PvtResult:
+    """Position, velocity and clock from one epoch by iterative (Gauss-Newton) least squares.
+
+    Position and clock bias: Gauss-Newton on the pseudoranges with the Sagnac and light-time
+    geometry (module docstring), from ``x0`` (default the Earth's centre and zero clock: the
+    iteration converges from there for any receiver below the GPS orbits). Velocity and
+    clock drift: the linear least squares of the pseudorange rates at the solved position.
+    The covariance is block diagonal, (H^T W H)^-1 of each problem (the position errors'
+    effect on the rate geometry is neglected).
+
+    Args:
+        observables: ``GpsObservables`` (``GpsObservables.make`` builds one from arrays).
+        x0: initial state (8,) or position (3,); default zeros.
+        ure_sigma_m: user range error added (in quadrature) to each thermal sigma, m.
+        rate_sigma_floor_m_s: added in quadrature to each rate sigma, m/s.
+        weighted: weight by 1 / sigma^2 (True) or use unit weights (False: the covariance is
+            then the unit-weight (G^T G)^-1, i.e. the DOP matrix, not scaled by any sigma).
+        correct_ionosphere, correct_troposphere: apply the broadcast models
+            (``atmospheric_corrections``) once the estimate is near the Earth.
+        max_iterations, tolerance_m: stop when the position-clock step is below tolerance.
+
+    Returns:
+        ``PvtResult``.
+    """
+    obs = observables
+    n = len(obs)
+    x = np.zeros(N_STATES)
+    if x0 is not None:
+        x0 = np.asarray(x0, dtype=float)
+        x[:x0.size] = x0
+    if n < 4:
+        return PvtResult(_invalid(obs, x), np.zeros(n), np.zeros(n), 0, False)
+    rho = np.asarray(obs.pseudorange_m, dtype=float)
+    rate = np.asarray(obs.pseudorange_rate_m_s, dtype=float)
+    s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s)
+    w_p = 1.0 / s_p if weighted else np.ones(n)
+    w_d = 1.0 / s_d if weighted else np.ones(n)
+    cols_p = [0, 1, 2, _B]
+    converged = False
+    iono = tropo = np.zeros(n)
+    iterations = 0
+    while iterations < max_iterations:
+        iterations += 1
+        iono, tropo = atmospheric_corrections(obs, x[_P], correct_ionosphere,
+                                              correct_troposphere)
+        P_hat, _, H_P, _, _ = predicted_measurements(obs, x, iono, tropo)
+        A = H_P[:, cols_p] * w_p[:, None]
+        dx, *_ = np.linalg.lstsq(A, (rho - P_hat) * w_p, rcond=None)
+        x[cols_p] += dx
+        if np.linalg.norm(dx) < tolerance_m:
+            converged = True
+            break
+    P_hat, Pdot_hat, H_P, H_D, _ = predicted_measurements(obs, x, iono, tropo)
+    cols_d = [3, 4, 5, _D]
+    A_d = H_D[:, cols_d] * w_d[:, None]
+    # Pdot_hat is linear in (v, d): solve for them from the prediction at the current ones
+    dv, *_ = np.linalg.lstsq(A_d, (rate - Pdot_hat) * w_d, rcond=None)
+    x[cols_d] += dv
+    P_hat, Pdot_hat, _, _, _ = predicted_measurements(obs, x, iono, tropo)
+    cov = np.zeros((N_STATES, N_STATES))
+    try:
+        A = H_P[:, cols_p] * w_p[:, None]
+        cov[np.ix_(cols_p, cols_p)] = np.linalg.inv(A.T @ A)
+        cov[np.ix_(cols_d, cols_d)] = np.linalg.inv(A_d.T @ A_d)
+    except np.linalg.LinAlgError:
+        converged = False
+    dops = geometry_dops(obs, x[_P])
+    solution = msg.GpsSolution.make(obs.t_s, obs.gps_week, obs.gps_seconds, x[_P], x[_V],
+                                    x[_B] / C, x[_D] / C, cov, dops, n, valid=converged,
+                                    source="gps_ls")
+    return PvtResult(solution, rho - P_hat, rate - Pdot_hat, iterations, converged)
+
+
+def state_of(solution: msg.GpsSolution) -> np.ndarray:
+    """The 8-state vector (p_E, v_E, c bias, c drift) of a solution."""
+    return np.concatenate([solution.p_E, solution.v_E,
+                           [C * solution.clock_bias_s, C * solution.clock_drift]])
+
+
+def pv_clock_process_noise(dt_s, acceleration_psd_m2_s3, clock_h0, clock_h_minus2):
+    """Discrete process noise (8, 8): white-noise acceleration of PSD q_a per axis
+    (q_a [[dt^3/3, dt^2/2], [dt^2/2, dt]] on each position-velocity pair) and the two-state
+    clock of Allan parameters h0, h-2, in m and m/s (c^2 times ``clock_process_noise``)."""
+    q = acceleration_psd_m2_s3
+    Q = np.zeros((N_STATES, N_STATES))
+    for i in range(3):
+        Q[i, i] = q * dt_s**3 / 3.0
+        Q[i, i + 3] = Q[i + 3, i] = q * dt_s**2 / 2.0
+        Q[i + 3, i + 3] = q * dt_s
+    Q[6:8, 6:8] = C * C * clock_process_noise(clock_h0, clock_h_minus2, dt_s)
+    return Q
+
+
+def transition(dt_s):
+    """State transition (8, 8): constant velocity, clock bias integrating the drift."""
+    F = np.eye(N_STATES)
+    F[0, 3] = F[1, 4] = F[2, 5] = dt_s
+    F[_B, _D] = dt_s
+    return F
+
+
+def kf_predict(x, P, dt_s, acceleration_psd_m2_s3, clock_h0, clock_h_minus2, a_E=None):
+    """Kalman prediction over dt: (x, P). ``a_E`` (m/s^2 in E, optional) is a known
+    acceleration over the step (an INS's, for the paper's "aggressive" loose scheme)."""
+    F = transition(dt_s)
+    x_new = F @ np.asarray(x, dtype=float)
+    if a_E is not None:
+        a = np.asarray(a_E, dtype=float)
+        x_new[_P] += 0.5 * a * dt_s * dt_s
+        x_new[_V] += a * dt_s
+    P_new = F @ P @ F.T + pv_clock_process_noise(dt_s, acceleration_psd_m2_s3, clock_h0,
+                                                 clock_h_minus2)
+    return x_new, 0.5 * (P_new + P_new.T)
+
+
+def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, gate_sigma=None,
+              correct_ionosphere=True, correct_troposphere=True):
+    """Extended Kalman update with the pseudoranges and rates of one epoch (Joseph form).
+
+    Returns (x, P, n_used): with ``gate_sigma``, a measurement whose innovation exceeds
+    gate_sigma times its predicted sigma is rejected (its satellite's range and rate both).
+    """
+    n = len(obs)
+    if n == 0:
+        return x, P, 0
+    iono, tropo = atmospheric_corrections(obs, x[_P], correct_ionosphere, correct_troposphere)
+    P_hat, Pdot_hat, H_P, H_D, _ = predicted_measurements(obs, x, iono, tropo)
+    s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s)
+    y = np.concatenate([np.asarray(obs.pseudorange_m) - P_hat,
+                        np.asarray(obs.pseudorange_rate_m_s) - Pdot_hat])
+    H = np.vstack([H_P, H_D])
+    r = np.concatenate([s_p, s_d]) ** 2
+    keep = np.ones(n, dtype=bool)
+    if gate_sigma is not None:
+        s = np.einsum("ij,jk,ik->i", H, P, H) + r
+        bad = np.abs(y) > gate_sigma * np.sqrt(s)
+        keep = ~(bad[:n] | bad[n:])
+        if not np.any(keep):
+            return x, P, 0
+        rows = np.concatenate([keep, keep])
+        y, H, r = y[rows], H[rows], r[rows]
+    S = H @ P @ H.T + np.diag(r)
+    K = np.linalg.solve(S, H @ P).T
+    x_new = np.asarray(x, dtype=float) + K @ y
+    I_KH = np.eye(N_STATES) - K @ H
+    P_new = I_KH @ P @ I_KH.T + (K * r) @ K.T
+    return x_new, 0.5 * (P_new + P_new.T), int(keep.sum())
+
+
+class GpsPvtFilter:
+    """The receiver's position-velocity-clock Kalman filter (8 states, in E).
+
+    Dynamics: constant velocity in E driven by white acceleration of PSD q_a per axis (a
+    launcher needs a large q_a, 100 m^2/s^3 by default: thrust, gravity and the Coriolis and
+    centrifugal terms of E are all "unknown" acceleration to it), and the two-state clock of
+    the receiver's oscillator (its Allan parameters). Measurements: the epoch's pseudoranges
+    and rates (``kf_update``). Initialization: the least-squares PVT of the first epoch with at
+    least four satellites, with its covariance.
+    """
+
+    def __init__(self, acceleration_psd_m2_s3: float = 100.0, clock_h0: float = TCXO.h0,
+                 clock_h_minus2: float = TCXO.h_minus2, ure_sigma_m: float = 1.0,
+                 rate_sigma_floor_m_s: float = 0.02, gate_sigma: float | None = None,
+                 correct_ionosphere: bool = True, correct_troposphere: bool = True):
+        """
+        Args:
+            acceleration_psd_m2_s3: q_a, the white acceleration's PSD per axis, m^2/s^3.
+            clock_h0, clock_h_minus2: the receiver oscillator's Allan parameters (s, 1/s).
+            ure_sigma_m: user range error budget added to the thermal sigmas, m.
+            rate_sigma_floor_m_s: added to the rate sigmas, m/s.
+            gate_sigma: innovation gate (None: no gating).
+            correct_ionosphere, correct_troposphere: apply the broadcast delay models.
+        """
+        self.acceleration_psd_m2_s3 = float(acceleration_psd_m2_s3)
+        self.clock_h0 = float(clock_h0)
+        self.clock_h_minus2 = float(clock_h_minus2)
+        self.ure_sigma_m = float(ure_sigma_m)
+        self.rate_sigma_floor_m_s = float(rate_sigma_floor_m_s)
+        self.gate_sigma = gate_sigma
+        self.correct_ionosphere = bool(correct_ionosphere)
+        self.correct_troposphere = bool(correct_troposphere)
+        self.reset()
+
+    def reset(self):
+        """Forget the estimate (the next step initializes from least squares)."""
+        self.x = np.zeros(N_STATES)
+        self.P = np.zeros((N_STATES, N_STATES))
+        self.t_s = float("nan")
+        self.initialized = False
+        self.n_used = 0
+        self.dops = _NAN5
+
+    def initialize(self, t_s: float, x, P):
+        """Set the estimate at t_s: x (8,), P (8, 8)."""
+        self.x = np.array(x, dtype=float)
+        self.P = np.array(P, dtype=float)
+        self.t_s = float(t_s)
+        self.initialized = True
+
+    def predict(self, t_s: float, a_E=None):
+        """Propagate the estimate to t_s (``kf_predict``)."""
+        dt = t_s - self.t_s
+        if dt > 0.0:
+            self.x, self.P = kf_predict(self.x, self.P, dt, self.acceleration_psd_m2_s3,
+                                        self.clock_h0, self.clock_h_minus2, a_E)
+            self.t_s = float(t_s)
+
+    def update(self, observables) -> int:
+        """Update with one epoch (at the filter's time); returns the satellites used."""
+        self.x, self.P, self.n_used = kf_update(
+            self.x, self.P, observables, ure_sigma_m=self.ure_sigma_m,
+            rate_sigma_floor_m_s=self.rate_sigma_floor_m_s, gate_sigma=self.gate_sigma,
+            correct_ionosphere=self.correct_ionosphere,
+            correct_troposphere=self.correct_troposphere)
+        self.dops = geometry_dops(observables, self.x[_P])
+        return self.n_used
+
+    def step(self, observables, a_E=None) -> msg.GpsSolution:
+        """Process one epoch: initialize from least squares, or predict to it and update."""
+        obs = observables
+        if not self.initialized:
+            result = least_squares_pvt(obs, ure_sigma_m=self.ure_sigma_m,
+                                       rate_sigma_floor_m_s=self.rate_sigma_floor_m_s,
+                                       correct_ionosphere=self.correct_ionosphere,
+                                       correct_troposphere=self.correct_troposphere)
+            if not result.solution.valid:
+                return _invalid(obs, source="gps_kf")
+            self.initialize(obs.t_s, state_of(result.solution), result.solution.covariance)
+            self.n_used = len(obs)
+            self.dops = geometry_dops(obs, self.x[_P])
+        else:
+            self.predict(obs.t_s, a_E)
+            self.update(obs)
+        return self.solution(obs)
+
+    def solution(self, observables=None) -> msg.GpsSolution:
+        """The estimate as a ``GpsSolution`` (its time and GPS time from ``observables``)."""
+        week = 0 if observables is None else observables.gps_week
+        seconds = 0.0 if observables is None else observables.gps_seconds
+        return msg.GpsSolution.make(self.t_s, week, seconds, self.x[_P], self.x[_V],
+                                    self.x[_B] / C, self.x[_D] / C, self.P, self.dops,
+                                    self.n_used, valid=self.initialized, source="gps_kf")
+
+
+# the navigator's discrete state
+_S_T, _S_VALID, _S_N, _S_WEEK, _S_SECONDS = 0, 1, 2, 3, 4
+_S_DOPS = slice(5, 10)
+_S_X = slice(10, 18)
+_S_P = slice(18, 82)
+NAVIGATOR_STATE_SIZE = 82
+"""[t_s, valid, n_satellites, gps_week, gps_seconds, DOPs (5), x (8), P (64, row major)]."""
+
+
+class GpsNavigator(LeafSystem):
+    """The GPS receiver's navigation: least-squares PVT or its Kalman filter, in E.
+
+    .. pydrake_system::
+
+        name: GpsNavigator
+        input_ports:
+        - observables
+        output_ports:
+        - gps_solution
+
+    Ports (contracts in :mod:`lvnav.messages`):
+        observables: ``GpsObservables`` of the ``GpsReceiver``.
+        gps_solution: abstract ``GpsSolution`` of the last processed epoch: antenna position
+            (m) and velocity relative to E (m/s) in E, clock bias (s) and drift (s/s), the
+            8-state covariance (m, m/s), DOPs, satellites used, ``source`` "gps_ls" or
+            "gps_kf"; invalid before the first fix. Computed from the discrete state only (no
+            direct feedthrough).
+
+    Modes: "kf" (default), :class:`GpsPvtFilter`, the receiver's own filter, the first filter
+    of the paper's loosely coupled scheme; "ls", :func:`least_squares_pvt` at every epoch
+    (from the previous solution), invalid below four satellites.
+
+    Timing: a periodic *discrete* update with the receiver's period and offset; the receiver's
+    update is unrestricted, so this navigator reads the epoch of the same instant (DESIGN
+    section 10), each epoch once (the state keeps the last one's time).
+
+    Assumptions and limitations: single-epoch outlier handling only by the filter's optional
+    gate (no RAIM); the filter's dynamics are constant velocity in E (the "aggressive" loose
+    scheme's INS acceleration goes through :meth:`GpsPvtFilter.predict`, not this system);
+    clock steering and the receiver's time tag are not modelled (the epoch is true GPS time).
+
+    Paper: section II, the loosely coupled systems' first Kalman filter, "a part of the
+    satellite receiver"; Introduction, problem 6.
+    """
+
+    def __init__(self, mode: str = "kf", period_s: float = 1.0, offset_s: float = 0.0,
+                 pvt_filter: GpsPvtFilter | None = None, ure_sigma_m: float = 1.0,
+                 correct_ionosphere: bool = True, correct_troposphere: bool = True):
+        """
+        Args:
+            mode: "kf" or "ls".
+            period_s, offset_s: the receiver's epoch period and offset, s.
+            pvt_filter: the filter's parameters for "kf" (a ``GpsPvtFilter``, as a template:
+                its estimate lives in this system's state); default ``GpsPvtFilter()``.
+            ure_sigma_m, correct_ionosphere, correct_troposphere: the least squares' settings
+                for "ls" (the filter has its own).
+        """
+        super().__init__()
+        if mode not in ("kf", "ls"):
+            raise ValueError(f"mode must be 'kf' or 'ls', got {mode!r}")
+        if not period_s > 0.0:
+            raise ValueError(f"period_s must be > 0, got {period_s}")
+        self._mode = mode
+        self._template = GpsPvtFilter() if pvt_filter is None else pvt_filter
+        self._ls = dict(ure_sigma_m=ure_sigma_m, correct_ionosphere=correct_ionosphere,
+                        correct_troposphere=correct_troposphere)
+        x0 = np.zeros(NAVIGATOR_STATE_SIZE)
+        x0[_S_T] = np.nan
+        x0[_S_DOPS] = np.nan
+        self._obs = self.DeclareAbstractInputPort(
+            "observables", AbstractValue.Make(msg.GPS_OBSERVABLES_NONE))
+        self._state = self.DeclareDiscreteState(x0)
+        self.DeclareAbstractOutputPort(
+            "gps_solution", lambda: AbstractValue.Make(msg.GPS_SOLUTION_INVALID), self._calc,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, offset_s, self._update)
+
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    def _filter_from(self, s) -> GpsPvtFilter:
+        f = self._template
+        kf = GpsPvtFilter(f.acceleration_psd_m2_s3, f.clock_h0, f.clock_h_minus2,
+                          f.ure_sigma_m, f.rate_sigma_floor_m_s, f.gate_sigma,
+                          f.correct_ionosphere, f.correct_troposphere)
+        if s[_S_VALID] > 0.5:
+            kf.initialize(s[_S_T], s[_S_X], s[_S_P].reshape(8, 8))
+        return kf
+
+    def _update(self, context, discrete_state):
+        obs = self._obs.Eval(context)
+        s = np.array(context.get_discrete_state(self._state).get_value())
+        if not obs.valid or (np.isfinite(s[_S_T]) and obs.t_s <= s[_S_T]):
+            return EventStatus.DidNothing()
+        if self._mode == "kf":
+            sol = self._filter_from(s).step(obs)
+        else:
+            x0 = s[_S_X] if s[_S_VALID] > 0.5 else None
+            sol = least_squares_pvt(obs, x0, **self._ls).solution
+        s[_S_T] = obs.t_s
+        s[_S_WEEK] = obs.gps_week
+        s[_S_SECONDS] = obs.gps_seconds
+        s[_S_N] = sol.n_satellites
+        s[_S_DOPS] = (sol.gdop, sol.pdop, sol.hdop, sol.vdop, sol.tdop)
+        if sol.valid:
+            s[_S_VALID] = 1.0
+            s[_S_X] = state_of(sol)
+            s[_S_P] = sol.covariance.reshape(-1)
+        elif self._mode == "ls":
+            s[_S_VALID] = 0.0
+        discrete_state.get_mutable_vector(self._state).SetFromVector(s)
+        return EventStatus.Succeeded()
+
+    def _calc(self, context, output):
+        s = context.get_discrete_state(self._state).get_value()
+        if not np.isfinite(s[_S_T]):
+            output.set_value(msg.GPS_SOLUTION_INVALID)
+            return
+        x = s[_S_X]
+        output.set_value(msg.GpsSolution.make(
+            s[_S_T], int(s[_S_WEEK]), s[_S_SECONDS], x[_P], x[_V], x[_B] / C, x[_D] / C,
+            s[_S_P].reshape(8, 8), s[_S_DOPS], int(s[_S_N]), valid=bool(s[_S_VALID] > 0.5),
+            source="gps_" + self._mode))
+
+
+__all__ = [
+    "N_STATES",
+    "NAVIGATOR_STATE_SIZE",
+    "GpsNavigator",
+    "GpsPvtFilter",
+    "PvtResult",
+    "atmospheric_corrections",
+    "geometry_dops",
+    "kf_predict",
+    "kf_update",
+    "least_squares_pvt",
+    "predicted_measurements",
+    "pv_clock_process_noise",
+    "state_of",
+    "transition",
+]

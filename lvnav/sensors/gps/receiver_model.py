@@ -1,0 +1,693 @@
+"""The GPS receiver's measurement model: code pseudoranges and pseudorange rates of one epoch.
+
+Plain numpy functions (no Drake) that the ``GpsReceiver`` system wraps (seed paper,
+Introduction, problem 6, "a model of a multichannel GPS receiver, including models of code
+measurements (pseudorange and pseudovelocity) ... (such as multipath effect)", and Conclusion
+1.5, "code measurements of GPS-receiver considering zenith errors, hour drift and the internal
+noise of the receiver"). Single-frequency L1 C/A. For satellite i tracked at the reception
+instant t (true GPS time), with tau_i the signal's flight time:
+
+    P_i   = rho_i + c (dt_r(t) - dt_s,i(t - tau_i)) + I_i + T_i + M_i + n_i
+    Pdot_i = rhodot_i + c (ddt_r - ddt_s,i) - Idot_i + Tdot_i + ndot_i
+
+- rho_i, rhodot_i: ``light_time_geometry``: the light-time equation solved in the inertial
+  frame that coincides with E at t, so the Earth's rotation during the flight (Sagnac) is in;
+  the true satellite (broadcast plus this run's errors) at its transmit time.
+- dt_r, ddt_r: the receiver clock, a two-state (bias, drift) random process with the Allan
+  parameters h0, h-2 of its oscillator (``ClockParameters``: TCXO, OCXO), exactly discretized.
+- dt_s: the true satellite clock (broadcast polynomial, relativistic term and T_GD, plus this
+  run's error); its rate from ``satellite_clock_drift``.
+- I_i: the broadcast Klobuchar model (IS-GPS-200 20.3.3.5.2.5) with the navigation message's
+  coefficients, times the fraction of the electron content above the receiver
+  (``ionosphere_height_factor``, a Chapman layer), times (1 + k_I) with k_I this run's model
+  error. The carrier-derived rate sees the phase advance, -Idot.
+- T_i: ``tropospheric_delay_m`` (Saastamoinen zenith delays, each decaying with the
+  receiver's height, Black-Eisner mapping) times (1 + k_T).
+- M_i: multipath, a first-order Gauss-Markov process per satellite, elevation dependent and
+  fading with the height above the pad (``MultipathParameters``); not on the rate.
+- n_i, ndot_i: the thermal noise of the code (DLL) and frequency (FLL) tracking loops from
+  C/N0 (``code_noise_sigma_m``, ``rate_noise_sigma_m_s``); C/N0 from the antenna pattern
+  (``AntennaPattern``).
+
+Frames: E (ECEF, WGS 84); velocities relative to E. Units SI; C/N0 in dB-Hz.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from scipy.special import erf
+
+from lvnav import messages as msg
+from lvnav.frames import geodetic_from_xyz
+from lvnav.sensors.gps.atmosphere_delays import klobuchar_delay_s, tropospheric_delay_m
+from lvnav.sensors.gps.constants import MU, OMEGA_DOT_E, C, F
+from lvnav.sensors.gps.orbit import solve_kepler
+from lvnav.sensors.gps.visibility import VisibilityParameters, enu_axes_E, track, visibility
+
+L1_HZ = 1575.42e6
+"""[Hz] GPS L1 carrier frequency."""
+
+CA_CHIP_RATE_HZ = 1.023e6
+"""[chip/s] C/A code chipping rate."""
+
+CA_CHIP_M = C / CA_CHIP_RATE_HZ
+"""[m] length of one C/A chip, 293.05 m."""
+
+L1_WAVELENGTH_M = C / L1_HZ
+"""[m] L1 carrier wavelength, 0.1903 m."""
+
+MAX_PRN = 32
+"""PRN slots of the receiver's per-satellite state (GPS PRN 1 to 32)."""
+
+DEFAULT_ION_ALPHA = (4.657e-09, 1.490e-08, -5.960e-08, -1.192e-07)
+DEFAULT_ION_BETA = (81920.0, 81920.0, -65540.0, -524300.0)
+"""Klobuchar coefficients used when the ephemeris source carries none (almanacs, the
+nominal constellation): those of brdc1820.10n (2010-07-01, near solar minimum)."""
+
+
+# --- receiver clock -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ClockParameters:
+    """Power-law coefficients of an oscillator's fractional-frequency noise.
+
+    S_y(f) = h0 + h-2 / f^2 (one-sided, 1/Hz). The two-state clock model (bias x in s, drift
+    y in s/s) is dx = (y + w_f) dt, dy = w_g dt, with white-noise spectral densities
+    S_f = h0 / 2 (s) and S_g = 2 pi^2 h-2 (1/s) (Brown and Hwang, "Introduction to Random
+    Signals and Applied Kalman Filtering", 4th ed., section 9.3); its Allan variance is
+    sigma_y^2(tau) = h0 / (2 tau) + (2 pi^2 / 3) h-2 tau. Flicker frequency noise (h-1) has no
+    finite-state model and is left out.
+
+    Attributes:
+        h0: white frequency noise coefficient, s.
+        h_minus2: random-walk frequency noise coefficient, 1/s.
+        name: a label.
+    """
+
+    h0: float
+    h_minus2: float
+    name: str = ""
+
+    @property
+    def s_f(self) -> float:
+        """Spectral density of the bias noise, s (h0 / 2)."""
+        return 0.5 * self.h0
+
+    @property
+    def s_g(self) -> float:
+        """Spectral density of the drift noise, 1/s (2 pi^2 h-2)."""
+        return 2.0 * math.pi**2 * self.h_minus2
+
+    def allan_variance(self, tau_s):
+        """sigma_y^2(tau) of the model, tau in s."""
+        tau = np.asarray(tau_s, dtype=float)
+        return self.h0 / (2.0 * tau) + (2.0 * math.pi**2 / 3.0) * self.h_minus2 * tau
+
+
+TCXO = ClockParameters(2.0e-19, 2.0e-20, "TCXO")
+"""Temperature-compensated crystal (Brown and Hwang, Table 9.1: h0 = 2e-19, h-2 = 2e-20)."""
+
+OCXO = ClockParameters(8.0e-20, 4.0e-23, "OCXO")
+"""Oven-controlled crystal (Brown and Hwang, Table 9.1: h0 = 8e-20, h-2 = 4e-23)."""
+
+
+def clock_transition(dt_s):
+    """State transition (2, 2) of the clock over dt: [[1, dt], [0, 1]]."""
+    return np.array([[1.0, dt_s], [0.0, 1.0]])
+
+
+def clock_process_noise(h0, h_minus2, dt_s):
+    """Exact discrete process noise (2, 2) of the two-state clock over dt, in s^2, s, 1.
+
+    Q = [[S_f dt + S_g dt^3 / 3, S_g dt^2 / 2], [S_g dt^2 / 2, S_g dt]], S_f = h0 / 2,
+    S_g = 2 pi^2 h-2 (``ClockParameters``). Multiply by c^2 for metres.
+    """
+    s_f = 0.5 * h0
+    s_g = 2.0 * math.pi**2 * h_minus2
+    return np.array([[s_f * dt_s + s_g * dt_s**3 / 3.0, 0.5 * s_g * dt_s**2],
+                     [0.5 * s_g * dt_s**2, s_g * dt_s]])
+
+
+def _clock_noise(params: ClockParameters, dt_s, z):
+    """Q^(1/2) z for two standard normals z, the Cholesky factor written out."""
+    q = clock_process_noise(params.h0, params.h_minus2, dt_s)
+    l11 = math.sqrt(q[0, 0])
+    l21 = q[1, 0] / l11 if l11 > 0.0 else 0.0
+    l22 = math.sqrt(max(q[1, 1] - l21 * l21, 0.0))
+    return l11 * z[..., 0], l21 * z[..., 0] + l22 * z[..., 1]
+
+
+def propagate_clock(x, dt_s, params: ClockParameters, z):
+    """The clock (bias s, drift s/s) after dt, exact discretization, with the two standard
+    normals z (2,). dt = 0 returns x unchanged."""
+    bias, drift = float(x[0]), float(x[1])
+    if dt_s <= 0.0:
+        return np.array([bias, drift])
+    w1, w2 = _clock_noise(params, dt_s, np.asarray(z, dtype=float))
+    return np.array([bias + drift * dt_s + w1, drift + w2])
+
+
+def simulate_clock(params: ClockParameters, dt_s, n, rng: np.random.Generator, x0=(0.0, 0.0)):
+    """n steps of the clock from x0, vectorized: (n + 1, 2) of (bias s, drift s/s)."""
+    w1, w2 = _clock_noise(params, dt_s, rng.standard_normal((n, 2)))
+    drift = np.concatenate([[x0[1]], x0[1] + np.cumsum(w2)])
+    bias = np.concatenate([[x0[0]], x0[0] + np.cumsum(drift[:-1] * dt_s + w1)])
+    return np.stack([bias, drift], axis=1)
+
+
+# --- signal: C/N0 and tracking noise -----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AntennaPattern:
+    """C/N0 against the angle theta from the antenna's boresight.
+
+    C/N0(theta) = C/N0_0 - min(L90 (theta / 90 deg)^2, L_max): a representative patch
+    antenna, its gain falling quadratically from the boresight to L90 below it in the
+    antenna's plane, and floored in the back lobe. C/N0_0 includes the received power of an
+    L1 C/A signal near the minimum of IS-GPS-200 (-158.5 dBW) and a receiver noise figure of a
+    few dB; the distance to the satellite and the satellite's own antenna pattern are not
+    modelled.
+
+    Attributes:
+        cn0_boresight_dbhz: C/N0 on the boresight, dB-Hz.
+        loss_at_90deg_db: loss in the antenna's plane, dB.
+        max_loss_db: the back-lobe floor of the loss, dB.
+    """
+
+    cn0_boresight_dbhz: float = 47.0
+    loss_at_90deg_db: float = 10.0
+    max_loss_db: float = 25.0
+
+    def cn0_dbhz(self, antenna_elevation_rad):
+        """C/N0 [dB-Hz] at the elevation above the antenna plane (90 deg minus theta)."""
+        theta = 0.5 * math.pi - np.asarray(antenna_elevation_rad, dtype=float)
+        loss = np.minimum(self.loss_at_90deg_db * (theta / (0.5 * math.pi)) ** 2,
+                          self.max_loss_db)
+        return self.cn0_boresight_dbhz - loss
+
+
+@dataclass(frozen=True)
+class TrackingLoops:
+    """Code (DLL) and frequency (FLL) tracking loops.
+
+    Attributes:
+        dll_bandwidth_hz: B_L of the code loop (carrier aided), Hz.
+        correlator_spacing_chips: early-late spacing d, chips.
+        integration_time_s: predetection integration time T, s.
+        fll_bandwidth_hz: B_n of the frequency loop, Hz (wide enough for a launcher's
+            dynamics).
+        fll_factor: F of the FLL formula: 1 at high C/N0, 2 near the threshold.
+        chip_m: code chip length, m (C/A).
+        wavelength_m: carrier wavelength, m (L1).
+    """
+
+    dll_bandwidth_hz: float = 1.0
+    correlator_spacing_chips: float = 0.5
+    integration_time_s: float = 0.02
+    fll_bandwidth_hz: float = 2.0
+    fll_factor: float = 1.0
+    chip_m: float = CA_CHIP_M
+    wavelength_m: float = L1_WAVELENGTH_M
+
+
+def _ratio_hz(cn0_dbhz):
+    return 10.0 ** (np.asarray(cn0_dbhz, dtype=float) / 10.0)
+
+
+def code_noise_sigma_m(cn0_dbhz, loops: TrackingLoops):
+    """Thermal-noise sigma of a pseudorange, m: the non-coherent early-minus-late power DLL.
+
+    sigma = lambda_c sqrt( B_L d / (2 C/N0) (1 + 2 / (T C/N0 (2 - d))) ), C/N0 in Hz
+    (Kaplan and Hegarty, "Understanding GPS", 2nd ed., eq. 5.76; Betz and Kolodziejski's
+    thermal-noise bound for a wide front-end). 0.8 m at 45 dB-Hz with the defaults.
+    """
+    cn0 = _ratio_hz(cn0_dbhz)
+    d = loops.correlator_spacing_chips
+    T = loops.integration_time_s
+    return loops.chip_m * np.sqrt(loops.dll_bandwidth_hz * d / (2.0 * cn0)
+                                  * (1.0 + 2.0 / (T * cn0 * (2.0 - d))))
+
+
+def rate_noise_sigma_m_s(cn0_dbhz, loops: TrackingLoops):
+    """Thermal-noise sigma of a pseudorange rate, m/s: the FLL.
+
+    sigma_f = 1 / (2 pi T) sqrt( 4 F B_n / (C/N0) (1 + 1 / (T C/N0)) ) Hz (Kaplan and
+    Hegarty, eq. 5.74), times the wavelength. 0.05 m/s at 45 dB-Hz with the defaults.
+    """
+    cn0 = _ratio_hz(cn0_dbhz)
+    T = loops.integration_time_s
+    sigma_hz = np.sqrt(4.0 * loops.fll_factor * loops.fll_bandwidth_hz / cn0
+                       * (1.0 + 1.0 / (T * cn0))) / (2.0 * math.pi * T)
+    return loops.wavelength_m * sigma_hz
+
+
+# --- multipath --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MultipathParameters:
+    """Code multipath: a first-order Gauss-Markov process per satellite.
+
+    sigma(E, dh) = (a + b exp(-E / E0)) exp(-dh / h_fade), with E the local elevation (taken
+    as 0 below the horizon) and dh the height above the pad: the form of the RTCA DO-229
+    airborne multipath model (a = 0.13 m, b = 0.53 m, E0 = 10 deg), with larger default
+    amplitudes for the reflections of the launch pad and its tower, which fade as the vehicle
+    climbs. The process has unit variance and correlation time tau; it is scaled by sigma at
+    each epoch.
+
+    Attributes:
+        sigma_zenith_m: a, m.
+        sigma_low_elevation_m: b, m.
+        elevation_scale_rad: E0, rad.
+        fade_height_m: h_fade, m.
+        correlation_time_s: tau, s.
+    """
+
+    sigma_zenith_m: float = 0.3
+    sigma_low_elevation_m: float = 1.5
+    elevation_scale_rad: float = float(np.deg2rad(10.0))
+    fade_height_m: float = 300.0
+    correlation_time_s: float = 30.0
+
+
+def multipath_sigma_m(elevation_rad, height_above_pad_m, params: MultipathParameters):
+    """sigma of the multipath error, m (``MultipathParameters``)."""
+    el = np.maximum(np.asarray(elevation_rad, dtype=float), 0.0)
+    fade = math.exp(-max(float(height_above_pad_m), 0.0) / params.fade_height_m)
+    return (params.sigma_zenith_m
+            + params.sigma_low_elevation_m * np.exp(-el / params.elevation_scale_rad)) * fade
+
+
+def propagate_multipath(m, dt_s, correlation_time_s, z):
+    """The unit-variance Gauss-Markov states after dt: phi m + sqrt(1 - phi^2) z,
+    phi = exp(-dt / tau) (exact discretization)."""
+    phi = math.exp(-dt_s / correlation_time_s)
+    return phi * np.asarray(m, dtype=float) + math.sqrt(1.0 - phi * phi) * np.asarray(z)
+
+
+# --- atmosphere above a receiver in flight ---------------------------------------------------
+
+IONOSPHERE_PEAK_HEIGHT_M = 350.0e3
+"""[m] height of the electron-density peak of the Chapman layer (the Klobuchar shell)."""
+
+IONOSPHERE_SCALE_HEIGHT_M = 70.0e3
+"""[m] scale height of the Chapman layer."""
+
+
+def ionosphere_height_factor(height_m, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
+                             scale_m=IONOSPHERE_SCALE_HEIGHT_M):
+    """Fraction of the vertical electron content above a height: a Chapman layer.
+
+    With N(z) = N_m exp((1 - z - e^-z) / 2), z = (h - h_m) / H, the content above h is, in
+    closed form, erf(e^(-z/2) / sqrt 2) of the total: 1.000 up to 150 km, 0.68 at the peak
+    (350 km), 0.27 at 500 km, 0.065 at 700 km, 0.008 at 1000 km, 3e-4 at 1450 km. The
+    Klobuchar delay (a ground
+    receiver's) is scaled by it for a receiver high in or above the ionosphere. Limitations:
+    one layer, no plasmasphere (a few TECU above 1000 km in reality), the same factor for
+    every line of sight (the obliquity is the ground receiver's).
+    """
+    z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
+    return erf(np.exp(-0.5 * z) / math.sqrt(2.0))
+
+
+def ionosphere_height_factor_rate(height_m, height_rate_m_s, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
+                                  scale_m=IONOSPHERE_SCALE_HEIGHT_M):
+    """d/dt of ``ionosphere_height_factor`` for a height changing at height_rate, 1/s."""
+    z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
+    w = np.exp(-0.5 * z)
+    return -math.sqrt(2.0 / math.pi) * np.exp(-0.5 * w * w) * w / (2.0 * scale_m) \
+        * height_rate_m_s
+
+
+def ionospheric_delay_m(ion_alpha, ion_beta, lat_rad, lon_rad, height_m, elevation_rad,
+                        azimuth_rad, gps_seconds):
+    """L1 code delay, m: c Klobuchar(lat, lon, E, A, t) times ``ionosphere_height_factor``."""
+    return (C * klobuchar_delay_s(ion_alpha, ion_beta, lat_rad, lon_rad, elevation_rad,
+                                  azimuth_rad, gps_seconds)
+            * ionosphere_height_factor(height_m))
+
+
+# --- satellite clock rate --------------------------------------------------------------------
+
+
+def satellite_clock_drift(*, sqrt_a, e, m0, delta_n, tk, tc, af1, af2,
+                          include_relativity=True):
+    """Rate of the IS-GPS-200 satellite clock offset, s/s, from the ephemeris records.
+
+    d/dt [af0 + af1 tc + af2 tc^2 + F e sqrt(A) sin E] = af1 + 2 af2 tc
+    + F e sqrt(A) cos E dE/dt, dE/dt = n / (1 - e cos E), n = sqrt(mu / A^3) + delta_n
+    (``lvnav.sensors.gps.ephemeris.satellite_states`` gives the offset, not its rate). The
+    relativistic part is at most 1e-13 s/s.
+
+    Args (broadcast together): the records' sqrt_a [m^1/2], e, m0 [rad], delta_n [rad/s], af1
+    [s/s], af2 [s/s^2]; tk, tc: time from toe and from toc [s].
+    """
+    A = np.asarray(sqrt_a, dtype=float) ** 2
+    n = np.sqrt(MU / A**3) + delta_n
+    drift = af1 + 2.0 * af2 * np.asarray(tc, dtype=float)
+    if include_relativity:
+        E = solve_kepler(m0 + n * tk, e)
+        cos_E = np.cos(E)
+        drift = drift + F * e * np.sqrt(A) * cos_E * n / (1.0 - e * cos_E)
+    return np.asarray(drift, dtype=float)
+
+
+# --- geometry: light time and the Earth's rotation -------------------------------------------
+
+
+class LightTime(NamedTuple):
+    """The solved light-time geometry of one epoch (each (n,) or (n, 3)).
+
+    Attributes:
+        tau_s: signal flight time, s.
+        range_m: geometric range in the inertial frame coinciding with E at reception, m.
+        range_rate_m_s: its rate with respect to the reception time, m/s.
+        u_E: unit line of sight receiver -> satellite (at transmit), in E at reception.
+        states: what ``states_at`` returned at the final transmit times.
+    """
+
+    tau_s: np.ndarray
+    range_m: np.ndarray
+    range_rate_m_s: np.ndarray
+    u_E: np.ndarray
+    states: tuple
+
+
+def rotate_earth(p_E, angle_rad):
+    """Coordinates in E(t + tau) of vectors given in E(t), the Earth having turned by
+    angle = omega_e tau: the passive R_z(angle) of each row (angle (n,) or scalar)."""
+    p = np.atleast_2d(np.asarray(p_E, dtype=float))
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    out = p.copy()
+    out[:, 0] = c * p[:, 0] + s * p[:, 1]
+    out[:, 1] = -s * p[:, 0] + c * p[:, 1]
+    return out
+
+
+def light_time_geometry(p_rx_E, v_rx_E, states_at, tau0_s, tolerance_s=1e-12,
+                        max_iterations=8) -> LightTime:
+    """Geometric range and range rate with the light time and the Earth's rotation (Sagnac).
+
+    The light-time equation |S(t - tau) - R(t)| = c tau is solved by fixed-point iteration in
+    the inertial frame that coincides with E at the reception time t: the satellite's
+    position at t - tau, given in E at t - tau, is rotated by omega_e tau into E at t. The
+    range rate is the exact derivative of that range with respect to t,
+    rhodot = u . (V_s - V_r) / (1 + u . V_s / c), with V_s, V_r the inertial velocities
+    (v + omega_e x p) in E at t.
+
+    Args:
+        p_rx_E, v_rx_E: (3,) receiver position (m) and velocity relative to E (m/s) at t, in E.
+        states_at: callable dt (n,) -> tuple whose first two items are the satellites'
+            positions (n, 3) and velocities (n, 3) relative to E, in E at t + dt; called with
+            dt = -tau.
+        tau0_s: (n,) first guess of tau, s (the distance at t over c is within 1e-6 s).
+        tolerance_s: stop when tau changes by less, s.
+        max_iterations: at most this many evaluations of ``states_at``.
+    """
+    p_rx = np.asarray(p_rx_E, dtype=float)
+    v_rx = np.asarray(v_rx_E, dtype=float)
+    tau = np.asarray(tau0_s, dtype=float).copy()
+    for _ in range(max_iterations):
+        states = states_at(-tau)
+        p_tx = rotate_earth(states[0], OMEGA_DOT_E * tau)
+        d = p_tx - p_rx
+        rng = np.sqrt(np.einsum("ij,ij->i", d, d))
+        tau_new = rng / C
+        done = np.all(np.abs(tau_new - tau) < tolerance_s)
+        tau_used = tau
+        tau = tau_new
+        if done:
+            break
+    u = d / rng[:, None]
+    p_s, v_s = np.atleast_2d(states[0]), np.atleast_2d(states[1])
+    w = OMEGA_DOT_E
+    V_s = rotate_earth(v_s + np.stack([-w * p_s[:, 1], w * p_s[:, 0], np.zeros(len(p_s))],
+                                      axis=1), w * tau_used)
+    V_r = v_rx + np.array([-w * p_rx[1], w * p_rx[0], 0.0])
+    uVs = np.einsum("ij,ij->i", u, V_s)
+    rate = (uVs - u @ V_r) / (1.0 + uVs / C)
+    return LightTime(tau_used, rng, rate, u, states)
+
+
+def sagnac_correction_m(p_sat_E, p_rx_E):
+    """First-order Sagnac range correction, m: omega_e / c (x_s y_r - y_s x_r).
+
+    Added to the distance computed in E at the transmit time, it gives the inertial range to
+    within a millimetre (IS-GPS-200 20.3.3.4.3.4 states the Earth-rotation correction). Used
+    by the tests as the closed form; ``light_time_geometry`` does it exactly.
+    """
+    p_s = np.atleast_2d(np.asarray(p_sat_E, dtype=float))
+    p_r = np.asarray(p_rx_E, dtype=float)
+    return OMEGA_DOT_E / C * (p_s[:, 0] * p_r[1] - p_s[:, 1] * p_r[0])
+
+
+# --- assembly ----------------------------------------------------------------------------
+
+
+def pseudoranges(range_m, receiver_clock_bias_s, satellite_clock_s, ionosphere_m=0.0,
+                 troposphere_m=0.0, multipath_m=0.0, noise_m=0.0):
+    """P = rho + c (dt_r - dt_s) + I + T + M + n, m (module docstring)."""
+    return (np.asarray(range_m, dtype=float)
+            + C * (receiver_clock_bias_s - np.asarray(satellite_clock_s, dtype=float))
+            + ionosphere_m + troposphere_m + multipath_m + noise_m)
+
+
+def pseudorange_rates(range_rate_m_s, receiver_clock_drift, satellite_clock_drift,
+                      ionosphere_rate_m_s=0.0, troposphere_rate_m_s=0.0, noise_m_s=0.0):
+    """Pdot = rhodot + c (ddt_r - ddt_s) - Idot + Tdot + n, m/s: the carrier (FLL) Doppler,
+    which the ionosphere advances (hence -Idot) and the troposphere delays."""
+    return (np.asarray(range_rate_m_s, dtype=float)
+            + C * (receiver_clock_drift - np.asarray(satellite_clock_drift, dtype=float))
+            - ionosphere_rate_m_s + troposphere_rate_m_s + noise_m_s)
+
+
+# --- the receiver -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ReceiverParameters:
+    """Everything the receiver's measurement model needs, except its sample period.
+
+    Attributes:
+        clock: the oscillator's Allan parameters (``TCXO`` or ``OCXO``).
+        initial_clock_bias_sigma_s: sigma of the clock bias at switch-on, s (a receiver
+            keeps it within a millisecond; the default 0.1 ms is 30 km of range).
+        initial_clock_drift_sigma: sigma of the drift at switch-on, s/s.
+        visibility: the visibility and channel rules (antenna boresight and mask, elevation
+            mask, grazing height, channels, selection, tracking threshold).
+        antenna: the antenna's C/N0 pattern.
+        loops: the tracking loops.
+        multipath: the multipath model.
+        ionosphere, troposphere, multipath_enabled, noise: switch each error on or off.
+        ionosphere_model_error_sigma: sigma of k_I, the relative error of the broadcast
+            Klobuchar model (it removes about half of the true delay: 0.5).
+        troposphere_model_error_sigma: sigma of k_T (0.05).
+    """
+
+    clock: ClockParameters = TCXO
+    initial_clock_bias_sigma_s: float = 1.0e-4
+    initial_clock_drift_sigma: float = 1.0e-7
+    visibility: VisibilityParameters = field(default_factory=VisibilityParameters)
+    antenna: AntennaPattern = field(default_factory=AntennaPattern)
+    loops: TrackingLoops = field(default_factory=TrackingLoops)
+    multipath: MultipathParameters = field(default_factory=MultipathParameters)
+    ionosphere: bool = True
+    troposphere: bool = True
+    multipath_enabled: bool = True
+    noise: bool = True
+    ionosphere_model_error_sigma: float = 0.5
+    troposphere_model_error_sigma: float = 0.05
+
+
+# the receiver's state vector: time of the last epoch, epoch count, clock, multipath, tracked
+_T, _K, _CLOCK = 0, 1, slice(2, 4)
+_MULTIPATH = slice(4, 4 + MAX_PRN)
+_TRACKED = slice(4 + MAX_PRN, 4 + 2 * MAX_PRN)
+RECEIVER_STATE_SIZE = 4 + 2 * MAX_PRN
+"""Size of the receiver's state: [t_last s, epochs k, clock bias s, clock drift s/s,
+multipath (32, unit variance, by PRN - 1), tracked flags (32, by PRN - 1)]."""
+
+_N_NORMALS = 2 + 3 * MAX_PRN  # per epoch: clock (2), multipath, code, rate noise (32 each)
+
+
+class ReceiverEpoch(NamedTuple):
+    """Diagnostics of one epoch, beside the observables (for tests and analysis).
+
+    Attributes:
+        visibility: the ``Visibility`` of all the constellation's satellites.
+        tracked: (n,) bool over the constellation's satellites.
+        cn0_dbhz: (n,) of all of them.
+        clock: (2,) receiver clock bias s, drift s/s at the epoch.
+        range_m, ionosphere_m, troposphere_m, multipath_m, noise_m: (n_tracked,) terms.
+    """
+
+    visibility: object
+    tracked: np.ndarray
+    cn0_dbhz: np.ndarray
+    clock: np.ndarray
+    range_m: np.ndarray
+    ionosphere_m: np.ndarray
+    troposphere_m: np.ndarray
+    multipath_m: np.ndarray
+    noise_m: np.ndarray
+
+
+class ReceiverModel:
+    """The receiver's per-run draws and its epoch function; the state is explicit.
+
+    Randomness: at construction, from ``rng`` and in this order, the clock at switch-on
+    (bias, drift), the model errors k_I and k_T, the multipath states (stationary) and a
+    63-bit noise seed. Epoch k's 98 standard normals (clock 2, then multipath drive, code
+    noise and rate noise, 32 each by PRN slot) come from
+    ``default_rng(SeedSequence([noise_seed, k]))``: a pure function of the seed and the epoch
+    count in the state, and independent of which satellites are tracked.
+
+    Visibility and tracking are decided with the satellites at the reception instant (at the
+    transmit instant they are 300 m, 1e-5 rad, away); the measurements use the transmit-time
+    states of the light-time solution.
+    """
+
+    def __init__(self, params: ReceiverParameters, rng: np.random.Generator,
+                 pad_height_m: float = 0.0):
+        """
+        Args:
+            params: the receiver.
+            rng: this receiver's generator (``element_rng(seed, "gps_receiver")``).
+            pad_height_m: the pad's height above the ellipsoid, m (multipath fades above it).
+        """
+        self.params = params
+        self.pad_height_m = float(pad_height_m)
+        z = rng.standard_normal(4)
+        self.initial_clock = np.array([params.initial_clock_bias_sigma_s * z[0],
+                                       params.initial_clock_drift_sigma * z[1]])
+        self.ionosphere_model_error = params.ionosphere_model_error_sigma * z[2]
+        self.troposphere_model_error = params.troposphere_model_error_sigma * z[3]
+        self.initial_multipath = rng.standard_normal(MAX_PRN)
+        self.noise_seed = int(rng.integers(0, 2**63 - 1))
+
+    def initial_state(self) -> np.ndarray:
+        """The state before the first epoch (``RECEIVER_STATE_SIZE``)."""
+        x = np.zeros(RECEIVER_STATE_SIZE)
+        x[_T] = np.nan
+        x[_CLOCK] = self.initial_clock
+        x[_MULTIPATH] = self.initial_multipath
+        return x
+
+    def epoch_rng(self, k: int) -> np.random.Generator:
+        """The generator of epoch k's noise."""
+        return np.random.default_rng(np.random.SeedSequence([self.noise_seed, int(k)]))
+
+    @staticmethod
+    def clock(state) -> np.ndarray:
+        """The receiver clock (bias s, drift s/s) in a state vector."""
+        return np.array(state[_CLOCK])
+
+    def epoch(self, state, t_s, p_E, v_E, R_EB, satellites: msg.GpsSatellites):
+        """Measure one epoch.
+
+        Args:
+            state: the receiver state before the epoch (``RECEIVER_STATE_SIZE``).
+            t_s: the epoch, s from lift-off (true time of reception).
+            p_E, v_E: antenna position (m) and velocity relative to E (m/s), in E.
+            R_EB: body attitude, B to E (the antenna's boresight is fixed in B).
+            satellites: the constellation at t_s (with its ``evaluate``).
+
+        Returns:
+            (observables ``GpsObservables``, new state, ``ReceiverEpoch`` diagnostics).
+        """
+        P = self.params
+        x = np.array(state, dtype=float)
+        k = int(x[_K])
+        z = self.epoch_rng(k).standard_normal(_N_NORMALS)
+        first = not np.isfinite(x[_T])
+        dt = 0.0 if first else t_s - x[_T]
+        clock = propagate_clock(x[_CLOCK], dt, P.clock, z[0:2])
+        mp = x[_MULTIPATH]
+        if dt > 0.0:
+            mp = propagate_multipath(mp, dt, P.multipath.correlation_time_s,
+                                     z[2:2 + MAX_PRN])
+        z_code = z[2 + MAX_PRN:2 + 2 * MAX_PRN]
+        z_rate = z[2 + 2 * MAX_PRN:2 + 3 * MAX_PRN]
+
+        p_E = np.asarray(p_E, dtype=float)
+        v_E = np.asarray(v_E, dtype=float)
+        sats = satellites
+        slot = np.asarray(sats.prn) - 1
+        vis = visibility(p_E, R_EB, sats.p_true_E, P.visibility)
+        cn0_all = P.antenna.cn0_dbhz(vis.antenna_elevation_rad)
+        keep = x[_TRACKED][slot] > 0.5
+        tracked = track(vis, sats.healthy, cn0_all, P.visibility, keep)
+        idx = np.flatnonzero(tracked)
+        alpha = DEFAULT_ION_ALPHA if sats.ion_alpha is None else sats.ion_alpha
+        beta = DEFAULT_ION_BETA if sats.ion_beta is None else sats.ion_beta
+
+        x_new = x.copy()
+        x_new[_T] = t_s
+        x_new[_K] = k + 1
+        x_new[_CLOCK] = clock
+        x_new[_MULTIPATH] = mp
+        flags = np.zeros(MAX_PRN)
+        flags[slot[idx]] = 1.0
+        x_new[_TRACKED] = flags
+
+        n = idx.size
+        if n == 0:
+            obs = msg.GpsObservables.make(t_s, sats.gps_week, sats.gps_seconds, [], [], [],
+                                          np.zeros((0, 3)), np.zeros((0, 3)), [], [],
+                                          ion_alpha=alpha, ion_beta=beta)
+            empty = np.zeros(0)
+            return obs, x_new, ReceiverEpoch(vis, tracked, cn0_all, clock, empty, empty,
+                                             empty, empty, empty)
+
+        def states_at(dt_s):
+            s = sats.at_offsets(idx, dt_s)
+            return s.p_true_E, s.v_true_E, s
+
+        geo = light_time_geometry(p_E, v_E, states_at, vis.distance_m[idx] / C)
+        tx = geo.states[2]
+        lat, lon, h = geodetic_from_xyz(float(p_E[0]), float(p_E[1]), float(p_E[2]))
+        el = vis.elevation_rad[idx]
+        az = vis.azimuth_rad[idx]
+        h_dot = float(enu_axes_E(lat, lon)[2] @ v_E)  # rate of the height
+        zero = np.zeros(n)
+
+        iono = iono_rate = zero
+        if P.ionosphere:
+            ground = C * klobuchar_delay_s(alpha, beta, lat, lon, el, az, sats.gps_seconds)
+            scale = 1.0 + self.ionosphere_model_error
+            iono = ground * ionosphere_height_factor(h) * scale
+            iono_rate = ground * ionosphere_height_factor_rate(h, h_dot) * scale
+        tropo = tropo_rate = zero
+        if P.troposphere:
+            scale = 1.0 + self.troposphere_model_error
+            tropo = tropospheric_delay_m(el, h, lat) * scale
+            dh = 1.0
+            tropo_rate = (tropospheric_delay_m(el, h + dh, lat)
+                          - tropospheric_delay_m(el, h - dh, lat)) / (2.0 * dh) * h_dot * scale
+        multipath = zero
+        if P.multipath_enabled:
+            multipath = multipath_sigma_m(el, h - self.pad_height_m, P.multipath) * mp[slot[idx]]
+        cn0 = cn0_all[idx]
+        sigma_code = code_noise_sigma_m(cn0, P.loops)
+        sigma_rate = rate_noise_sigma_m_s(cn0, P.loops)
+        noise = noise_rate = zero
+        if P.noise:
+            noise = sigma_code * z_code[slot[idx]]
+            noise_rate = sigma_rate * z_rate[slot[idx]]
+
+        rho = pseudoranges(geo.range_m, clock[0], tx.clock_true_s, iono, tropo, multipath,
+                           noise)
+        rho_dot = pseudorange_rates(geo.range_rate_m_s, clock[1], tx.clock_drift_true,
+                                    iono_rate, tropo_rate, noise_rate)
+        obs = msg.GpsObservables.make(
+            t_s, sats.gps_week, sats.gps_seconds, sats.prn[idx], rho, rho_dot, tx.p_E, tx.v_E,
+            tx.clock_s, tx.clock_drift, cn0, sigma_code, sigma_rate, ion_alpha=alpha,
+            ion_beta=beta)
+        return obs, x_new, ReceiverEpoch(vis, tracked, cn0_all, clock, geo.range_m, iono,
+                                         tropo, multipath, noise)

@@ -1,0 +1,277 @@
+"""The GPS receiver's navigation: least-squares PVT, its DOPs and covariance, the 8-state
+Kalman filter, and the GpsNavigator system.
+
+References: noise-free pseudoranges of the receiver model (their exact solution is the true
+state, to the round-off of the light-time iteration); the linearized least-squares error
+covariance (H^T W H)^-1 (any estimation textbook, e.g. Kaplan and Hegarty, "Understanding
+GPS", 2nd ed., section 7.3.1) and the chi-square distribution of its normalized errors; the
+real broadcast ephemeris brdc1820.10n (tests/data/gnss/README.md; PRN 1 excluded as the README
+advises) for the geometry of a static receiver on the Kourou pad (lat 5.236 deg,
+lon -52.775 deg, h 20 m).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from test_gps_data import gnss_path
+
+from lvnav import messages as msg
+from lvnav.frames import R_EN_enu, geodetic_to_ecef
+from lvnav.navigation.gps_pvt import (
+    GpsNavigator,
+    GpsPvtFilter,
+    geometry_dops,
+    least_squares_pvt,
+    state_of,
+)
+from lvnav.sensors.gps import read_navigation_file
+from lvnav.sensors.gps.receiver_model import ReceiverModel, ReceiverParameters
+from lvnav.sensors.gps.visibility import dilution_of_precision
+from lvnav.sensors.gps_constellation import GpsConstellationModel
+
+KOUROU = (math.radians(5.236), math.radians(-52.775), 20.0)
+EPOCH = (1590, 388800.0)  # 2010-07-01 12:00 GPST
+R_EN = R_EN_enu(*KOUROU[:2])
+R_EB_NOSE_UP = R_EN @ np.column_stack([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+NO_ERRORS = ReceiverParameters(ionosphere=False, troposphere=False, multipath_enabled=False,
+                               noise=False)
+NOISE_ONLY = dataclasses.replace(NO_ERRORS, noise=True)
+
+
+@pytest.fixture(scope="module")
+def constellation():
+    nav = read_navigation_file(gnss_path("brdc1820.10n"))
+    return GpsConstellationModel(nav, *EPOCH, exclude_prns=(1,))
+
+
+def _epochs(constellation, params, t, p_E, v_E, seed=0, R_EB=R_EB_NOSE_UP):
+    """Observables of the receiver model at times t along positions p_E(t), velocities v_E."""
+    model = ReceiverModel(params, np.random.default_rng(seed), KOUROU[2])
+    x = model.initial_state()
+    out = []
+    for k, tk in enumerate(t):
+        obs, x, ep = model.epoch(x, float(tk), p_E[k], v_E[k], R_EB,
+                                 constellation.satellites_at(float(tk)))
+        out.append((obs, ep))
+    return out
+
+
+def test_least_squares_recovers_the_exact_state(constellation):
+    """Reference: noise-free pseudoranges and rates of a receiver at 50 km moving at 2.3 km/s
+    with a 0.1 ms clock bias: the solution is the true position (1 mm), velocity (1e-5 m/s)
+    and clock; from the Earth's centre in a few iterations."""
+    p = geodetic_to_ecef(KOUROU[0], KOUROU[1], 50e3)
+    v = np.array([1000.0, -2000.0, 500.0])
+    (obs, ep), = _epochs(constellation, NO_ERRORS, [10.0], [p], [v], seed=5)
+    assert len(obs) >= 8
+    r = least_squares_pvt(obs, correct_ionosphere=False, correct_troposphere=False)
+    s = r.solution
+    assert r.converged and s.valid and s.source == "gps_ls" and r.iterations <= 8
+    assert np.linalg.norm(s.p_E - p) < 1e-3
+    assert np.linalg.norm(s.v_E - v) < 1e-5
+    assert s.clock_bias_s == pytest.approx(ep.clock[0], abs=1e-12)
+    assert s.clock_drift == pytest.approx(ep.clock[1], abs=1e-13)
+    assert np.max(np.abs(r.residuals_m)) < 1e-3
+    # the same from bare arrays
+    arrays = msg.GpsObservables.make(obs.t_s, obs.gps_week, obs.gps_seconds, obs.prn,
+                                     obs.pseudorange_m, obs.pseudorange_rate_m_s, obs.sat_p_E,
+                                     obs.sat_v_E, obs.sat_clock_s, obs.sat_clock_drift)
+    r2 = least_squares_pvt(arrays, correct_ionosphere=False, correct_troposphere=False)
+    assert np.linalg.norm(r2.solution.p_E - p) < 1e-3
+
+
+def test_dops_and_covariance_of_the_solution(constellation):
+    """Reference: definitions, the solution's DOPs are the unit-weight DOPs of its lines of
+    sight; with equal sigmas the position covariance is sigma^2 times the unit-weight one, so
+    sqrt(trace) = PDOP sigma; below four satellites there is no solution."""
+    p = geodetic_to_ecef(*KOUROU)
+    (obs, _), = _epochs(constellation, NO_ERRORS, [0.0], [p], [np.zeros(3)])
+    r = least_squares_pvt(obs, weighted=False, correct_ionosphere=False,
+                          correct_troposphere=False)
+    u = (np.asarray(obs.sat_p_E) - p) / np.linalg.norm(np.asarray(obs.sat_p_E) - p, axis=1,
+                                                         keepdims=True)
+    ref = dilution_of_precision(u, *KOUROU[:2])
+    got = (r.solution.gdop, r.solution.pdop, r.solution.hdop, r.solution.vdop,
+           r.solution.tdop)
+    assert got == pytest.approx(ref, rel=1e-5)
+    assert math.sqrt(np.trace(r.solution.covariance[:3, :3])) == pytest.approx(
+        r.solution.pdop, rel=1e-6)
+    assert geometry_dops(obs, p) == pytest.approx(ref, rel=1e-5)
+    few = msg.GpsObservables.make(obs.t_s, obs.gps_week, obs.gps_seconds, obs.prn[:3],
+                                  obs.pseudorange_m[:3], obs.pseudorange_rate_m_s[:3],
+                                  obs.sat_p_E[:3], obs.sat_v_E[:3], obs.sat_clock_s[:3],
+                                  obs.sat_clock_drift[:3])
+    assert not least_squares_pvt(few).solution.valid
+
+
+def test_atmospheric_corrections_match_the_receiver_models(constellation):
+    """Reference: the same broadcast models on both sides (Klobuchar with the Chapman factor,
+    Saastamoinen): with zero model errors the corrected solution is within 5 cm; uncorrected,
+    the delays bias it by metres."""
+    params = dataclasses.replace(NO_ERRORS, ionosphere=True, troposphere=True,
+                                 ionosphere_model_error_sigma=0.0,
+                                 troposphere_model_error_sigma=0.0)
+    p = geodetic_to_ecef(KOUROU[0], KOUROU[1], 3000.0)
+    (obs, ep), = _epochs(constellation, params, [0.0], [p], [np.zeros(3)])
+    assert np.min(ep.troposphere_m) > 1.0 and np.min(ep.ionosphere_m) > 0.5
+    good = least_squares_pvt(obs).solution
+    bad = least_squares_pvt(obs, correct_ionosphere=False, correct_troposphere=False).solution
+    assert np.linalg.norm(good.p_E - p) < 0.05
+    assert np.linalg.norm(bad.p_E - p) > 1.0
+
+
+def test_static_receiver_error_consistent_with_dop(constellation):
+    """Acceptance (issue 5): a static receiver on the Kourou pad, 1000 epochs at 1 s on the
+    real brdc1820.10n geometry. The range errors are made independent between epochs: only the
+    tracking loops' thermal noise is on (white by construction; multipath, ionosphere,
+    troposphere and the ephemeris errors off; the clock is estimated). The empirical 95th
+    percentile of the horizontal error is within 20 % of the one predicted by each epoch's
+    covariance (H^T W H)^-1 (its ENU horizontal block, a mixture over the epochs), and the
+    normalized 3D errors e^T P^-1 e average 3 (chi-square, 3 degrees of freedom) within 10 %.
+    """
+    p = geodetic_to_ecef(*KOUROU)
+    n = 1000
+    t = np.arange(n, dtype=float)
+    epochs = _epochs(constellation, NOISE_ONLY, t, np.tile(p, (n, 1)), np.zeros((n, 3)),
+                     seed=2024)
+    R_NE = R_EN.T
+    err_h, nees, predicted = [], [], []
+    rng = np.random.default_rng(99)
+    pdop, sigma, err_3d, trace = [], [], [], []
+    for obs, _ in epochs:
+        s = least_squares_pvt(obs, correct_ionosphere=False, correct_troposphere=False).solution
+        assert s.valid
+        e = R_NE @ (s.p_E - p)
+        P = R_NE @ s.covariance[:3, :3] @ R_NE.T
+        err_h.append(math.hypot(e[0], e[1]))
+        nees.append(e @ np.linalg.solve(P, e))
+        draws = rng.multivariate_normal(np.zeros(2), P[:2, :2], size=200)
+        predicted.append(np.hypot(draws[:, 0], draws[:, 1]))
+        err_3d.append(e @ e)
+        trace.append(np.trace(P))
+        pdop.append(s.pdop)
+        sigma.append(np.sqrt(np.mean(np.asarray(obs.sigma_pseudorange_m) ** 2)))
+    empirical_95 = np.percentile(err_h, 95)
+    predicted_95 = np.percentile(np.concatenate(predicted), 95)
+    assert empirical_95 == pytest.approx(predicted_95, rel=0.20)
+    assert np.mean(nees) == pytest.approx(3.0, rel=0.10)
+    # the RMS 3D error is the RMS of sqrt(trace P), and PDOP times the RMS thermal sigma has
+    # its scale (the weights are unequal, so only roughly)
+    assert math.sqrt(np.mean(err_3d)) == pytest.approx(math.sqrt(np.mean(trace)), rel=0.10)
+    assert 0.7 < math.sqrt(np.mean(trace)) / np.mean(np.array(pdop) * np.array(sigma)) < 1.1
+
+
+def _constant_velocity(constellation, n, v, params=NOISE_ONLY, seed=11):
+    p0 = geodetic_to_ecef(KOUROU[0], KOUROU[1], 10e3)
+    t = np.arange(n, dtype=float)
+    p = p0 + t[:, None] * v
+    epochs = _epochs(constellation, params, t, p, np.tile(v, (n, 1)), seed=seed)
+    return t, p, epochs
+
+
+def test_filter_converges_on_a_constant_velocity_track(constellation):
+    """Reference: the filter's own model (a constant-velocity track, white acceleration of
+    small PSD): after 300 s the velocity error is a few cm/s, the errors are within
+    3 sigma of its covariance, and the position is steadier than the epoch-by-epoch least
+    squares."""
+    v = np.array([120.0, -80.0, 40.0])
+    t, p, epochs = _constant_velocity(constellation, 300, v)
+    kf = GpsPvtFilter(acceleration_psd_m2_s3=1e-4, ure_sigma_m=0.0, rate_sigma_floor_m_s=0.0,
+                      correct_ionosphere=False, correct_troposphere=False)
+    kf_err, ls_err = [], []
+    for k, (obs, _) in enumerate(epochs):
+        sol = kf.step(obs)
+        ls = least_squares_pvt(obs, correct_ionosphere=False, correct_troposphere=False)
+        kf_err.append(sol.p_E - p[k])
+        ls_err.append(ls.solution.p_E - p[k])
+    assert sol.valid and sol.source == "gps_kf" and sol.n_satellites >= 6
+    sig = np.sqrt(np.diag(sol.covariance))
+    assert np.all(np.abs(sol.p_E - p[-1]) < 3 * sig[:3])
+    assert np.all(np.abs(sol.v_E - v) < 3 * sig[3:6])
+    assert np.linalg.norm(sol.v_E - v) < 0.05
+    kf_rms = np.sqrt(np.mean(np.sum(np.array(kf_err[-100:]) ** 2, axis=1)))
+    ls_rms = np.sqrt(np.mean(np.sum(np.array(ls_err[-100:]) ** 2, axis=1)))
+    assert kf_rms < 0.5 * ls_rms
+
+
+def test_filter_uses_fewer_than_four_satellites(constellation):
+    """Reference: the Kalman update needs no minimum number of measurements: with three
+    satellites after initialization it still updates (and least squares cannot)."""
+    v = np.array([10.0, 0.0, 0.0])
+    _, _, epochs = _constant_velocity(constellation, 3, v)
+    kf = GpsPvtFilter(correct_ionosphere=False, correct_troposphere=False)
+    kf.step(epochs[0][0])
+    obs = epochs[1][0]
+    few = msg.GpsObservables.make(obs.t_s, obs.gps_week, obs.gps_seconds, obs.prn[:3],
+                                  obs.pseudorange_m[:3], obs.pseudorange_rate_m_s[:3],
+                                  obs.sat_p_E[:3], obs.sat_v_E[:3], obs.sat_clock_s[:3],
+                                  obs.sat_clock_drift[:3], obs.cn0_dbhz[:3],
+                                  obs.sigma_pseudorange_m[:3], obs.sigma_rate_m_s[:3])
+    kf.predict(few.t_s)
+    predicted = np.trace(kf.P)
+    assert kf.update(few) == 3
+    sol = kf.solution(few)
+    assert sol.valid and sol.n_satellites == 3 and math.isnan(sol.pdop)
+    assert np.trace(kf.P) < predicted
+
+
+class ObservablesSource(LeafSystem):
+    """Replays a list of GpsObservables, epoch k at t = k (a stand-in for the receiver)."""
+
+    def __init__(self, observables):
+        super().__init__()
+        self._obs = observables
+        self._x = self.DeclareAbstractState(AbstractValue.Make(msg.GPS_OBSERVABLES_NONE))
+        self.DeclareStateOutputPort("observables", self._x)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(1.0, 0.0, self._update)
+
+    def _update(self, context, state):
+        k = int(round(context.get_time()))
+        if k < len(self._obs):
+            state.get_mutable_abstract_state(self._x).set_value(self._obs[k])
+
+
+@pytest.mark.parametrize("mode", ["ls", "kf"])
+def test_navigator_system_equals_the_functions(constellation, mode):
+    """Reference: the plain functions (the system is a thin shell): the GpsNavigator's
+    solution at each epoch equals least_squares_pvt (from the previous solution) or the
+    GpsPvtFilter stepped by hand; each epoch is read at its own instant."""
+    v = np.array([30.0, 20.0, -10.0])
+    _, _, epochs = _constant_velocity(constellation, 6, v, seed=4)
+    observables = [o for o, _ in epochs]
+    b = DiagramBuilder()
+    src = b.AddNamedSystem("receiver", ObservablesSource(observables))
+    nav = b.AddNamedSystem("gps_navigator", GpsNavigator(mode))
+    b.Connect(src.get_output_port(), nav.get_input_port())
+    sim = Simulator(b.Build())
+    sim.Initialize()
+    kf = GpsPvtFilter()
+    x0 = None
+    for k, obs in enumerate(observables):
+        sim.AdvanceTo(k + 0.5)
+        got = nav.get_output_port().Eval(nav.GetMyContextFromRoot(sim.get_context()))
+        if mode == "ls":
+            ref = least_squares_pvt(obs, x0, ure_sigma_m=1.0).solution
+            x0 = state_of(ref)
+        else:
+            ref = kf.step(obs)
+        assert got.t_s == k and got.valid and got.source == "gps_" + mode
+        assert got.p_E == pytest.approx(ref.p_E, abs=1e-6)
+        assert got.v_E == pytest.approx(ref.v_E, abs=1e-8)
+        assert got.clock_bias_s == pytest.approx(ref.clock_bias_s, abs=1e-15)
+        assert got.covariance == pytest.approx(ref.covariance, rel=1e-9, abs=1e-12)
+        assert got.pdop == pytest.approx(ref.pdop, rel=1e-9)
+
+
+def test_invalid_before_the_first_epoch():
+    """Reference: the documented model value of gps_solution (no fix yet)."""
+    nav = GpsNavigator()
+    ctx = nav.CreateDefaultContext()
+    nav.get_input_port().FixValue(ctx, AbstractValue.Make(msg.GPS_OBSERVABLES_NONE))
+    sol = nav.get_output_port().Eval(ctx)
+    assert not sol.valid and sol.source == "none"
