@@ -110,6 +110,13 @@ def _print_summary(s: dict) -> None:
         print(f"navigation error ({ne['source']}) at {ne['event']}: position {ne['position_m']:.1f}"
               f" m (X {x:.1f}, Y {y:.1f}, Z {z:.1f}), velocity {ne['velocity_m_s']:.2f} m/s, "
               f"radius {ne['radius_m']:.1f} m")
+    gps = s.get("gps")
+    if gps and "error" in gps:
+        e = gps["error"]
+        print(f"GPS ({gps['solution']}) at {e['event']}: position {e['position_m']:.1f} m, "
+              f"velocity {e['velocity_m_s']:.3f} m/s; during the ascent at least "
+              f"{gps['min_satellites_ascent']} satellites, PDOP at most "
+              f"{gps['max_pdop_ascent']:.1f}")
     orbit = s.get("final_orbit")
     if orbit:
         print(f"final orbit {orbit['perigee_altitude_km']:.2f} x {orbit['apogee_altitude_km']:.2f}"
@@ -120,9 +127,14 @@ def _print_summary(s: dict) -> None:
 
 
 def _run(scenario, out: Path, quiet: bool) -> int:
-    from lvnav.analysis.plots import navigation_error_figures, save_figure, trajectory_figure
+    from lvnav.analysis.plots import (
+        gps_visibility_figure,
+        navigation_error_figures,
+        save_figure,
+        trajectory_figure,
+    )
     from lvnav.results import write_json, write_text, write_timeseries
-    from lvnav.simulation import run, summary, terminal_point_s
+    from lvnav.simulation import gps_visibility, run, summary, terminal_point_s
 
     def progress(t, end):
         if not quiet:
@@ -154,6 +166,10 @@ def _run(scenario, out: Path, quiet: bool) -> int:
         for stem, fig in navigation_error_figures(result.navigation_error, result.events,
                                                   f"{title}, {scenario.navigation}", t_sep):
             save_figure(fig, out / stem)
+    if result.gps_status is not None:
+        visibility = gps_visibility(result)
+        save_figure(gps_visibility_figure(visibility, result.events, title),
+                    out / "gps_visibility")
     write_json(out / "summary.json", s)  # last: its presence means the run completed
     if not quiet:
         _print_summary(s)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from datetime import datetime
+from pathlib import Path
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -35,19 +36,27 @@ from lvnav.control.programme import stage1_programme, trajectory_programme
 from lvnav.control.steering import TerminalTarget
 from lvnav.control.tvc import ActuatorLimits, TvcActuator
 from lvnav.control.vehicle_model import NominalVehicle
-from lvnav.earth import A_M, OMEGA_E_RAD_S, gmst_rad
+from lvnav.earth import A_M, OMEGA_E_RAD_S, gmst_rad, utc_to_gps_week_seconds
 from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to_quat
 from lvnav.navigation.alignment import (
     Alignment,
     align_by_vector_matching,
     mean_rates_from_increments,
 )
+from lvnav.navigation.gps_pvt import GpsNavigator
+from lvnav.navigation.gps_solution_L import GpsSolutionInL
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.perfect import PerfectNavigation
 from lvnav.navigation.platform import PlatformNavigator
 from lvnav.navigation.strapdown import StrapdownNavigator
 from lvnav.rng import element_rng
 from lvnav.scenario import Scenario
+from lvnav.sensors.gps import nominal_constellation, read_almanac, read_navigation_file
+from lvnav.sensors.gps.errors import EphemerisErrorSigmas
+from lvnav.sensors.gps.receiver_model import OCXO, TCXO, ReceiverParameters
+from lvnav.sensors.gps.visibility import VisibilityParameters
+from lvnav.sensors.gps_constellation import GpsConstellation
+from lvnav.sensors.gps_receiver import GpsReceiver
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.sensors.platform import GyroStabilizedPlatform
 from lvnav.sensors.strapdown_imu import StrapdownImu
@@ -332,6 +341,64 @@ def add_navigation_error_monitor(builder: DiagramBuilder, scenario: Scenario, pl
     return monitor
 
 
+def gps_ephemeris(scenario: Scenario):
+    """The ephemeris the constellation flies: the scenario's file (RINEX navigation, YUMA or
+    SEM almanac), or the nominal 24-slot constellation referenced to the launch epoch."""
+    path = scenario.gps.ephemeris_file
+    week, seconds = utc_to_gps_week_seconds(launch_epoch(scenario))
+    if not path:
+        return nominal_constellation(week, seconds)
+    head = Path(path).read_text(encoding="ascii", errors="replace")[:4096]
+    if "RINEX VERSION" in head:
+        return read_navigation_file(path)
+    return read_almanac(path, reference_gps_week=week)
+
+
+def receiver_parameters(scenario: Scenario) -> ReceiverParameters:
+    """The receiver's parameters from the scenario's ``gps`` section (the rest at defaults)."""
+    g = scenario.gps
+    visibility = VisibilityParameters(
+        antenna_boresight_B=tuple(float(x) for x in g.antenna_boresight_B),
+        antenna_mask_rad=math.radians(g.antenna_mask_deg),
+        elevation_mask_rad=math.radians(g.elevation_mask_deg),
+        elevation_mask_max_height_m=g.elevation_mask_max_height_m,
+        grazing_height_m=g.grazing_height_m, n_channels=g.channels)
+    return ReceiverParameters(clock=TCXO if g.receiver_clock == "tcxo" else OCXO,
+                              visibility=visibility)
+
+
+def add_gps(builder: DiagramBuilder, scenario: Scenario, plant,
+            frame: LaunchFrame) -> dict[str, object]:
+    """The GpsConstellation, the GpsReceiver and its own GpsNavigator, with the solution in L
+    and a monitor of its error against the truth (every receiver epoch, half an epoch late)."""
+    g, r = scenario.gps, scenario.rates
+    start = -scenario.launch.pad_hold_s
+    week, seconds = utc_to_gps_week_seconds(launch_epoch(scenario))
+    sigmas = EphemerisErrorSigmas() if g.ephemeris_errors_enabled else EphemerisErrorSigmas.none()
+    constellation = builder.AddNamedSystem(
+        "GpsConstellation",
+        GpsConstellation(gps_ephemeris(scenario), week, seconds,
+                         element_rng(scenario.seed, "gps_constellation"), sigmas,
+                         exclude_prns=tuple(g.exclude_prns)))
+    period = clock.period_s(r.onboard_clock_hz, r.gps_hz)
+    receiver = builder.AddNamedSystem(
+        "GpsReceiver", GpsReceiver(receiver_parameters(scenario), frame,
+                                   element_rng(scenario.seed, "gps_receiver"), period, start))
+    navigator = builder.AddNamedSystem("GpsNavigator", GpsNavigator(g.solution, period, start))
+    in_L = builder.AddNamedSystem("GpsSolutionInL", GpsSolutionInL(frame))
+    monitor = builder.AddNamedSystem("GpsErrorMonitor",
+                                     NavigationErrorMonitor(frame, period, start, 0.5 * period))
+    builder.Connect(plant.GetOutputPort("truth_state"), receiver.GetInputPort("truth_state"))
+    builder.Connect(constellation.GetOutputPort("satellites"),
+                    receiver.GetInputPort("satellites"))
+    builder.Connect(receiver.GetOutputPort("observables"), navigator.GetInputPort("observables"))
+    builder.Connect(navigator.GetOutputPort("gps_solution"), in_L.GetInputPort("gps_solution"))
+    builder.Connect(plant.GetOutputPort("truth_state"), monitor.GetInputPort("truth_state"))
+    builder.Connect(in_L.GetOutputPort("nav_solution"), monitor.GetInputPort("nav_solution"))
+    return {"GpsConstellation": constellation, "GpsReceiver": receiver,
+            "GpsNavigator": navigator, "GpsSolutionInL": in_L, "GpsErrorMonitor": monitor}
+
+
 def add_closed_loop(builder: DiagramBuilder, scenario: Scenario, plant,
                     frame: LaunchFrame) -> dict[str, object]:
     """Navigation, guidance, autopilot and TVC actuator around the 6-DOF plant."""
@@ -417,6 +484,13 @@ def build_diagram(scenario: Scenario) -> BuiltDiagram:
                                                                  scenario.rates.autopilot_hz))
         loggers["guidance"] = LogVectorOutput(
             systems["Guidance"].GetOutputPort("guidance_command"), builder, period)
+    if scenario.gps.enabled:
+        systems.update(add_gps(builder, scenario, plant, frame))
+        gps_period = clock.period_s(scenario.rates.onboard_clock_hz, scenario.rates.gps_hz)
+        loggers["gps_error"] = LogVectorOutput(
+            systems["GpsErrorMonitor"].GetOutputPort("navigation_error"), builder, gps_period)
+        loggers["gps_status"] = LogVectorOutput(
+            systems["GpsSolutionInL"].GetOutputPort("gps_status"), builder, gps_period)
     if "NavigationErrorMonitor" in systems:
         loggers["navigation_error"] = LogVectorOutput(
             systems["NavigationErrorMonitor"].GetOutputPort("navigation_error"), builder,

@@ -262,6 +262,28 @@ class InsConfig:
 
 
 @dataclass
+class GpsConfig:
+    """The GPS constellation and the receiver (seed paper: problems 5 and 6, Conclusion 1.4-1.5).
+
+    With ``enabled`` the diagram carries the constellation, the receiver and its own PVT filter;
+    the INS-only navigators do not use them (the integration schemes will).
+    """
+
+    enabled: bool = False
+    ephemeris_file: str = ""  # RINEX navigation file or YUMA/SEM almanac; "" = the nominal 24
+    exclude_prns: list[int] = field(default_factory=list)
+    ephemeris_errors_enabled: bool = True  # per-run orbit (RTN) and clock errors of each satellite
+    receiver_clock: str = "tcxo"  # "tcxo" or "ocxo"
+    channels: int = 12
+    antenna_boresight_B: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])  # unit-free
+    antenna_mask_deg: float = 0.0  # lowest elevation above the antenna plane
+    elevation_mask_deg: float = 5.0  # local elevation mask near the ground ...
+    elevation_mask_max_height_m: float = 10.0e3  # ... below this height
+    grazing_height_m: float = 100.0e3  # lines of sight pass above this height (atmosphere)
+    solution: str = "kf"  # the receiver's own solution: "kf" (its filter) or "ls" (per epoch)
+
+
+@dataclass
 class Rates:
     """Onboard sample rates; each must be a whole number of onboard clock ticks."""
 
@@ -302,6 +324,7 @@ class Scenario:
     guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
     autopilot: AutopilotConfig = field(default_factory=AutopilotConfig)
     ins: InsConfig = field(default_factory=InsConfig)
+    gps: GpsConfig = field(default_factory=GpsConfig)
     rates: Rates = field(default_factory=Rates)
     simulation: Simulation = field(default_factory=Simulation)
 
@@ -563,6 +586,7 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
     _validate_rates(c, s.rates)
     c.one_of("navigation", s.navigation, NAVIGATION_SOURCES)
     _validate_ins(c, s.ins)
+    _validate_gps(c, s.gps)
     m = s.simulation
     c.one_of("simulation.plant_mode", m.plant_mode, PLANT_MODES)
     c.one_of("simulation.integrator", m.integrator, INTEGRATORS)
@@ -757,6 +781,22 @@ def _validate_ins(c: _Checker, ins: InsConfig) -> None:
     c.positive("ins.alignment_time_s", ins.alignment_time_s)
     for name in ("strapdown_accelerometer", "strapdown_gyro", "platform"):
         _validate_grade(c, f"ins.{name}", getattr(ins, name))
+
+
+def _validate_gps(c: _Checker, g: GpsConfig) -> None:
+    if g.enabled and g.ephemeris_file and not Path(g.ephemeris_file).is_file():
+        c.fail("gps.ephemeris_file", f"no such file: {g.ephemeris_file}")
+    for i, prn in enumerate(g.exclude_prns):
+        c.within(f"gps.exclude_prns[{i}]", prn, 1, 32)
+    c.one_of("gps.receiver_clock", g.receiver_clock, ("tcxo", "ocxo"))
+    c.within("gps.channels", g.channels, 1, 32)
+    if len(g.antenna_boresight_B) != 3 or not math.hypot(*g.antenna_boresight_B) > 0.0:
+        c.fail("gps.antenna_boresight_B", "must be a non-zero 3-vector in B")
+    c.within("gps.antenna_mask_deg", g.antenna_mask_deg, -90.0, 90.0)
+    c.within("gps.elevation_mask_deg", g.elevation_mask_deg, -10.0, 90.0)
+    c.non_negative("gps.elevation_mask_max_height_m", g.elevation_mask_max_height_m)
+    c.non_negative("gps.grazing_height_m", g.grazing_height_m)
+    c.one_of("gps.solution", g.solution, ("kf", "ls"))
 
 
 def _validate_grade(c: _Checker, path: str, grade) -> None:

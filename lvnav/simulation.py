@@ -42,6 +42,8 @@ class RunResult:
     guidance_t_s: np.ndarray | None = None
     guidance_command: np.ndarray | None = None
     navigation_error: np.ndarray | None = None  # (n, NAVIGATION_ERROR.size), one row per t
+    gps_error: np.ndarray | None = None  # the receiver's own solution against the truth, the same
+    gps_status: np.ndarray | None = None  # (n, GPS_STATUS.size): t, satellites used, PDOP, valid
 
 
 _AFTER_LAST_BURN_S = 5.0
@@ -134,6 +136,13 @@ def run(scenario: Scenario, progress=None) -> RunResult:
     if "navigation_error" in built.loggers:
         extras["navigation_error"] = _navigation_error_rows(
             built.loggers["navigation_error"].FindLog(context).data().T)
+    if "gps_error" in built.loggers:
+        extras["gps_error"] = _navigation_error_rows(
+            built.loggers["gps_error"].FindLog(context).data().T)
+        status = built.loggers["gps_status"].FindLog(context).data().T
+        status = status[np.isfinite(status[:, 0])]
+        _, first = np.unique(status[:, 0], return_index=True)
+        extras["gps_status"] = status[np.sort(first)].copy()
     return RunResult(
         scenario=scenario,
         t_s=t.copy(),
@@ -175,6 +184,54 @@ def navigation_error_summary(result: RunResult) -> dict | None:
     if at is None:
         return None
     return {"event": name, "source": result.scenario.navigation, **at}
+
+
+def gps_visibility(result: RunResult, step_s: float = 1.0, t_max_s: float | None = None):
+    """Visible and tracked satellites and the PDOP along the run's true trajectory, every
+    ``step_s`` from lift-off (``lvnav.sensors.gps.visibility.visibility_along_trajectory`` with
+    the run's constellation and receiver rules); None without GPS."""
+    from lvnav.diagram import receiver_parameters
+    from lvnav.frames import R_z, quat_to_rotmat
+    from lvnav.sensors.gps.visibility import visibility_along_trajectory
+
+    constellation = result.built.systems.get("GpsConstellation")
+    if constellation is None:
+        return None
+    ts = msg.TRUTH_STATE
+    t = result.t_s
+    keep = t >= 0.0
+    if t_max_s is not None:
+        keep &= t <= t_max_s
+    t, truth = t[keep], result.truth[keep]
+    every = max(1, int(round(step_s / float(np.median(np.diff(t))))))
+    t, truth = t[::every], truth[::every]
+    frame = result.built.frame
+    p_E = np.array([frame.p_E_from_I(x[ts.p_IB_I], tk) for tk, x in zip(t, truth, strict=True)])
+    R_EB = np.array([R_z(frame.S_rad(tk)) @ quat_to_rotmat(x[ts.q_IB] / np.linalg.norm(
+        x[ts.q_IB])) for tk, x in zip(t, truth, strict=True)])
+    return visibility_along_trajectory(t, p_E, R_EB, constellation.model.satellites_at,
+                                       receiver_parameters(result.scenario))
+
+
+def gps_summary(result: RunResult) -> dict | None:
+    """The receiver's own solution: its error at the 3rd stage's terminal point, and the
+    fewest satellites and the largest PDOP over the powered flight (None without GPS)."""
+    if result.gps_status is None or len(result.gps_status) == 0:
+        return None
+    name, t_sep = terminal_point_s(result)
+    t, n_sat, pdop, valid = result.gps_status.T
+    ascent = (t >= 0.0) & (t <= t_sep)
+    out = {"solution": result.scenario.gps.solution,
+           "epochs": int(len(t)), "epochs_without_solution": int(np.sum(valid < 0.5)),
+           "min_satellites_ascent": int(n_sat[ascent].min()) if ascent.any() else 0,
+           "max_pdop_ascent": float(np.nanmax(pdop[ascent])) if ascent.any() and np.isfinite(
+               pdop[ascent]).any() else None}
+    ge = result.gps_error
+    if ge is not None and len(ge) >= 2:
+        at = error_at(ge[:, msg.NAVIGATION_ERROR.index("t")], ge, t_sep)
+        if at is not None:
+            out["error"] = {"event": name, **at}
+    return out
 
 
 def flight_events(result: RunResult) -> list[StageEvent]:
@@ -304,6 +361,9 @@ def summary(result: RunResult) -> dict:
     nav_error = navigation_error_summary(result)
     if nav_error is not None:
         out["navigation_error"] = nav_error
+    gps = gps_summary(result)
+    if gps is not None:
+        out["gps"] = gps
     if last is not None:
         out["last_event"] = {"name": last.name, "t_s": last.t_s,
                              **state_summary(result, result.event_states[last.name])}

@@ -291,6 +291,25 @@ ins:
     gimbal_angle_bias_sigma_arcsec: 20.0
     gimbal_angle_noise_arcsec: 10.0
 
+# The GPS constellation and the receiver (the paper's problems 5 and 6). No navigation file
+# covers 13 February 2012 in the repository: the nominal 24-slot constellation, referenced to
+# the lift-off epoch, stands in for the day's constellation (a RINEX navigation file or a
+# YUMA/SEM almanac of the day goes in ephemeris_file). INS-only flights carry the receiver for
+# its visibility and its own solution; the integration schemes will fly on it.
+gps:
+  enabled: true
+  ephemeris_file: ""
+  exclude_prns: []
+  ephemeris_errors_enabled: true    # per-run RTN orbit errors (0.5, 1.5, 1.0 m) and 2.5 ns clock
+  receiver_clock: tcxo              # [EST] a TCXO, as a small launcher's receiver carries
+  channels: 12                      # the paper's Table 1 lists 5 to 10; 12 is common today
+  antenna_boresight_B: [1.0, 0.0, 0.0]  # [EST] on the fairing's nose cone, along X_B
+  antenna_mask_deg: 0.0             # the hemisphere in front of the antenna
+  elevation_mask_deg: 5.0           # near the ground ...
+  elevation_mask_max_height_m: 10000.0  # ... below 10 km
+  grazing_height_m: 100000.0        # lines of sight pass above the atmosphere's 100 km
+  solution: kf                      # the receiver's own filter (the loose scheme's first)
+
 rates:
   onboard_clock_hz: 100.0
   guidance_hz: 10.0

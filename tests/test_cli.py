@@ -198,6 +198,9 @@ def test_the_ins_run_writes_the_navigation_error_figures_and_series(short_run):
     assert 0.0 < np.linalg.norm(dp[-1]) < 100.0  # 40 s of a tactical-grade SINS
     with netcdf_file(str(short_run / "navigation_error.nc"), "r", mmap=False) as f:
         assert f.variables["navigation_error.dp_L_0"].units.decode() == "m"
+    # the reference scenario carries the GPS receiver: its visibility figure
+    assert (short_run / "gps_visibility.png").read_bytes().startswith(PNG_MAGIC)
+    assert s["gps"]["epochs_without_solution"] == 0 and s["gps"]["min_satellites_ascent"] >= 4
 
 
 def test_summary_of_a_short_flight(short_run):

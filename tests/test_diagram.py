@@ -16,6 +16,10 @@ def _names(built):
     return sorted(system.get_name() for system in built.diagram.GetSystems())
 
 
+GPS_SYSTEMS = ["GpsConstellation", "GpsReceiver", "GpsNavigator", "GpsSolutionInL",
+               "GpsErrorMonitor", "gps_error_log", "gps_status_log"]
+
+
 NAVIGATION_SYSTEMS = {
     "perfect": ["PerfectNavigation"],
     "sins": ["StrapdownImu", "StrapdownNavigator", "NavigationErrorMonitor",
@@ -31,10 +35,11 @@ def test_closed_loop_systems_are_named_as_in_the_design(vv01, navigation):
     s.navigation = navigation
     built = build_diagram(s)
     assert s.simulation.plant_mode == "six_dof"
+    assert s.gps.enabled
     assert _names(built) == sorted(["LaunchVehiclePlant", "Guidance", "Autopilot",
                                     "TvcActuator", "no_attitude_command", "truth_log",
                                     "flight_log", "tvc_log", "guidance_log",
-                                    *NAVIGATION_SYSTEMS[navigation]])
+                                    *NAVIGATION_SYSTEMS[navigation], *GPS_SYSTEMS])
     assert built.plant.get_name() == "LaunchVehiclePlant"
 
 
@@ -43,7 +48,7 @@ def test_kinematic_systems_are_named_as_in_the_design(vv01):
     s.simulation.plant_mode = "kinematic"
     assert _names(build_diagram(s)) == sorted(
         ["LaunchVehiclePlant", "OpenLoopAttitudeProgram", "no_tvc", "no_roll_torque",
-         "no_racs_torque", "truth_log", "flight_log"])
+         "no_racs_torque", "truth_log", "flight_log", *GPS_SYSTEMS])
 
 
 def test_committed_diagram_exports_match_what_the_code_builds():

@@ -325,6 +325,7 @@ UNIT_SUFFIXES = ("_m", "_s", "_kg", "_deg", "_hz", "_N", "_m2", "_m_s", "_deg_s"
 
 # Float fields that are dimensionless (their meaning, and units where any, in their comment).
 DIMENSIONLESS = {
+    ("GpsConfig", "antenna_boresight_B"),  # a direction in B
     ("Aerodynamics", "mach"),
     ("Aerodynamics", "axial_force_coefficient"),
     ("Aerodynamics", "normal_force_coefficient"),
@@ -398,3 +399,19 @@ def test_a_key_given_twice_is_rejected_with_its_line(tmp_path):
 def test_an_override_may_name_a_list_element_as_errors_print_it():
     s = load_scenario(REFERENCE, ["vehicle.stages[1].dry_mass_kg=2400"])
     assert s.vehicle.stages[1].dry_mass_kg == 2400.0
+
+
+@pytest.mark.parametrize("override, field", [
+    ("gps.receiver_clock=quartz", "gps.receiver_clock"),
+    ("gps.channels=0", "gps.channels"),
+    ("gps.antenna_boresight_B=[0, 0, 0]", "gps.antenna_boresight_B"),
+    ("gps.ephemeris_file=no/such/file.21n", "gps.ephemeris_file"),
+    ("navigation=ultra", "navigation"),
+    ("ins.onboard_model=exact", "ins.onboard_model"),
+    ("ins.platform.deadband_m_s=-1", "ins.platform.deadband_m_s"),
+    ("ins.strapdown_gyro.markov_time_s=0", "ins.strapdown_gyro.markov_time_s"),
+])
+def test_bad_navigation_and_gps_values_name_their_field(override, field):
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(REFERENCE, [override])
+    assert e.value.field_path == field

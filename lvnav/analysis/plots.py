@@ -91,3 +91,25 @@ def navigation_error_figures(errors: np.ndarray, events, title: str, t_max_s: fl
         fig.tight_layout()
         out.append((stem, fig))
     return out
+
+
+def gps_visibility_figure(visibility, events, title: str):
+    """Visible and tracked satellites and the PDOP against time (the GPS visibility along the
+    trajectory: ``lvnav.simulation.gps_visibility``)."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    t = visibility.t_s
+    ax1.step(t, visibility.n_visible, where="post", lw=1.2, label="visible")
+    ax1.step(t, visibility.n_tracked, where="post", lw=1.2, label="tracked")
+    ax1.set_ylabel("satellites")
+    ax1.legend(loc="lower left")
+    ax2.plot(t, visibility.pdop, lw=1.2)
+    ax2.set_ylabel("PDOP (tracked)")
+    ax2.set_xlabel("time from lift-off (s)")
+    for ax in (ax1, ax2):
+        ax.grid(True, alpha=0.3)
+        for ev in events:
+            if "separation" in ev.name and ev.t_s <= t[-1]:
+                ax.axvline(ev.t_s, color="grey", lw=0.6, ls=":")
+    fig.suptitle(f"{title}: GPS visibility")
+    fig.tight_layout()
+    return fig
