@@ -1,0 +1,597 @@
+"""The integrated strapdown navigator: SINS mechanization and the GPS/INS filter in one system
+(seed paper, section II: uncoupled, loosely coupled, "aggressive" loosely coupled and tightly
+coupled integration).
+
+One ``LeafSystem``, :class:`IntegratedStrapdownNavigator`, runs at the IMU rate: the strapdown
+mechanization of :mod:`lvnav.navigation.strapdown` on bias-compensated increments, the error-state
+EKF of :mod:`lvnav.navigation.ekf` (time update every N samples, measurement update at the GPS
+epochs) and the closed-loop feedback of the estimated errors into the INS solution. Everything it
+needs to continue lives in one flat discrete state vector (``INTEGRATED_STATE``): the INS
+solution, the previous sample's increments, the fed-back bias estimates, the error state and its
+full covariance, the covariance step's accumulators and the bookkeeping of the GPS epochs, so a
+context copied and re-run gives the same answer bit for bit.
+
+Schemes (``scheme``):
+
+- ``"uncoupled"``: at each GPS fix the INS position and velocity are replaced by the GPS's
+  (:func:`lvnav.navigation.ekf.reset_uncoupled`); the position-velocity covariance becomes the
+  fix's, and is propagated with the INS error model between fixes. No bias or attitude
+  estimation: the INS runs on raw increments.
+- ``"loose"``: the receiver's own solution (``gps_solution``, a ``NavSolution`` in L with its 6x6
+  covariance, :func:`lvnav.navigation.gps_solution_L.gps_solution_in_L`) updates the filter at
+  the receiver's epochs only, with R = ``loose_r_factor`` times the receiver's covariance. The
+  receiver's Kalman-filter errors are correlated in time; using each of its solutions once, at
+  its epoch (1 Hz), and optionally inflating R (``loose_r_factor`` > 1) is how that correlation
+  is handled: it is otherwise neglected (a known optimism of cascaded filters).
+- ``"loose_aggressive"``: as ``"loose"`` at the epochs; between epochs the last fix is
+  extrapolated with the INS's specific-force increments and the onboard gravity (the same
+  translational step as the INS, over each covariance step) and applied as a loose measurement
+  at every covariance step, with R = ``aggressive_r_factor`` times the fix's covariance. The
+  extrapolated fix repeats the fix's error (fully correlated with it and with the previous
+  extrapolations), so the default factor is the number of pseudo-updates per GPS period: the
+  information they add per period is then at most that of one more fix.
+- ``"tight"``: pseudoranges and pseudorange rates (``gps_observables``) update the 17-state
+  filter (with the receiver clock bias and drift) satellite by satellite
+  (:func:`lvnav.navigation.ekf.update_tight`), with the modelled ionospheric and tropospheric
+  delays of the receiver's own PVT (:func:`lvnav.navigation.gps_pvt.atmospheric_corrections`).
+  The clock states are initialized at the first epoch with any satellites from the median
+  residuals (:func:`lvnav.navigation.ekf.clock_from_pseudoranges`) unless ``clock0`` is given.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from lvnav import messages as msg
+from lvnav.frames import LaunchFrame, quat_to_rotmat
+from lvnav.navigation import ekf
+from lvnav.navigation.gps_pvt import atmospheric_corrections
+from lvnav.navigation.onboard_model import OnboardModel
+from lvnav.navigation.strapdown import (
+    _attitude_update,
+    _translational_step,
+    _velocity_increment_L,
+)
+from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
+
+SCHEMES = ("uncoupled", "loose", "loose_aggressive", "tight")
+"""The integration schemes of :class:`IntegratedStrapdownNavigator`."""
+
+_NMAX = ekf.N_TIGHT
+
+INTEGRATED_STATE = msg.VectorLayout(
+    "IntegratedNavigatorState",
+    [
+        ("t", 1, "s"),  # time of the last consumed IMU sample (the start time before any)
+        ("samples", 1, "1"),  # IMU samples consumed
+        ("p_L", 3, "m"),  # the (corrected) INS position, at t
+        ("v_L", 3, "m/s"),  # inertial velocity, at t
+        ("q_LB", 4, "1"),  # attitude B to L, at t
+        ("w_IB_B", 3, "rad/s"),  # mean compensated body rate over the last sample
+        ("dv_prev_B", 3, "m/s"),  # the last sample's compensated increments (coning, sculling)
+        ("dtheta_prev_B", 3, "rad"),
+        ("t_prev", 1, "s"),  # the sample before: time, and the INS solution then (uncorrected
+        ("p_prev_L", 3, "m"),  # by this sample's update), for a fix one sample late
+        ("v_prev_L", 3, "m/s"),
+        ("b_a_B", 3, "m/s^2"),  # accelerometer bias estimate fed back so far
+        ("b_g_B", 3, "rad/s"),  # gyro bias estimate fed back so far
+        ("x", _NMAX, "SI"),  # error state (ekf ordering); 15 used unless tight
+        ("P", _NMAX * _NMAX, "SI"),  # its covariance, 17 x 17 row-major (top-left n x n used)
+        ("t_cov", 1, "s"),  # start of the current covariance step
+        ("n_cov", 1, "1"),  # samples accumulated in it
+        ("dW_cov_L", 3, "m/s"),  # sum of the compensated dv_L over the step
+        ("dS_cov_L", 3, "m"),  # its integral over the step
+        ("q_cov_LB", 4, "1"),  # attitude at the step's start
+        ("t_gps", 1, "s"),  # t_s of the last consumed GPS epoch (-inf: none)
+        ("n_epochs", 1, "1"),  # GPS epochs used (matched to an IMU instant)
+        ("n_skipped", 1, "1"),  # new GPS epochs not matching an IMU instant (ignored)
+        ("n_used", 1, "1"),  # measurements accepted (a fix counts 1, a tight epoch 2 per sat)
+        ("n_rejected", 1, "1"),  # measurements rejected by the gates
+        ("n_pseudo", 1, "1"),  # extrapolated-fix updates accepted (loose_aggressive)
+        ("nis_last", 1, "1"),  # NIS of the last update (tight: mean of its scalar NIS)
+        ("clock_init", 1, "1"),  # 1 once the clock states are initialized (tight)
+        ("fix_valid", 1, "1"),  # 1 once an extrapolated fix exists (loose_aggressive)
+        ("p_fix_L", 3, "m"),  # the extrapolated fix, at t_cov
+        ("v_fix_L", 3, "m/s"),
+        ("R_fix", 36, "SI"),  # the fix's covariance (6 x 6, row-major)
+    ],
+)
+"""Discrete state of :class:`IntegratedStrapdownNavigator` (one vector)."""
+
+FILTER_STATUS = msg.VectorLayout(
+    "IntegratedFilterStatus",
+    [
+        ("t", 1, "s"),  # time of the state (the last consumed IMU sample)
+        ("n_measurements_used", 1, "1"),  # accepted measurements, total
+        ("n_rejected_total", 1, "1"),  # gated out, total
+        ("nis_last", 1, "1"),  # NIS of the last update (nan before any)
+        ("sigma_p_L", 3, "m"),  # sqrt of the diagonal of the position covariance, in L
+        ("sigma_v_L", 3, "m/s"),  # the same for the velocity
+        ("n_epochs", 1, "1"),  # GPS epochs used
+        ("n_pseudo", 1, "1"),  # extrapolated-fix updates (loose_aggressive)
+        ("clock_m", 1, "m"),  # receiver clock bias times c (tight; nan otherwise)
+        ("clock_drift_m_s", 1, "m/s"),  # its rate times c
+    ],
+)
+"""The filter's status for logs: the ``filter_status`` port of
+:class:`IntegratedStrapdownNavigator`."""
+
+_S = dict(INTEGRATED_STATE.slices)
+_I = {name: s.start for name, s in _S.items() if s.stop - s.start == 1}
+
+
+def _sym_from_flat(a, n):
+    return np.array(a, dtype=float).reshape(_NMAX, _NMAX)[:n, :n]
+
+
+class IntegratedStrapdownNavigator(LeafSystem):
+    """SINS mechanization with GPS/INS integration (uncoupled, loose, aggressive, tight).
+
+    .. pydrake_system::
+
+        name: IntegratedStrapdownNavigator
+        input_ports:
+        - imu_measurement
+        - gps_observables
+        - gps_solution
+        output_ports:
+        - nav_solution
+        - filter_status
+
+    Ports (contracts in :mod:`lvnav.messages`):
+        imu_measurement: ``IMU_INCREMENTS`` (6): the StrapdownImu's last sample, dv_S (m/s)
+            and dtheta_S (rad), used as dv_B, dtheta_B (S = B nominal).
+        gps_observables: abstract ``GpsObservables`` of the ``GpsReceiver`` (E frame; epoch
+            t_s in s from lift-off). Read by ``"tight"`` only.
+        gps_solution: abstract ``NavSolution`` in L with the 6x6 covariance of (p_L m, v_L
+            m/s), from :func:`lvnav.navigation.gps_solution_L.gps_solution_in_L` (the
+            ``GpsSolutionInL`` adapter). Read by ``"uncoupled"``, ``"loose"`` and
+            ``"loose_aggressive"``; an invalid solution is ignored.
+        nav_solution: abstract ``NavSolution`` at the time of the last consumed IMU sample:
+            p_L (m), v_L (m/s, inertial) in L, q_LB, w_IB_B (rad/s, bias-compensated),
+            ``source`` = the scheme's name, ``covariance`` = the filter's 6x6 (p_L, v_L) block.
+            Computed from the discrete state only: no direct feedthrough, no algebraic loop.
+        filter_status: ``FILTER_STATUS`` vector, from the state only.
+
+    Unused or unconnected GPS inputs: each GPS input is read only when the scheme uses it and
+    only if it has a value (``InputPort.HasValue``): an unconnected input leaves the navigator
+    a free INS (with the filter's covariance growing). Connect the scheme's input.
+
+    Timing contract (DESIGN section 10): one periodic *discrete* update with the IMU's period
+    and offset, reading the IMU's fresh sample (the IMU's update is unrestricted), each sample
+    once (the state keeps the time of the last; an event at or before it is skipped, and the
+    sample's length is the time since it), as :class:`StrapdownNavigator` does. Per sample:
+
+    1. increments compensated by the bias estimates (:func:`ekf.compensate_increments`), the
+       strapdown step (attitude with coning, velocity increment with sculling, trapezoidal
+       translational step with the onboard gravity at the midpoint);
+    2. every ``N = covariance_period_s / period_s`` samples the covariance time update over the
+       step, with its mean specific force in L (sum of dv_L / step) and the attitude at the
+       step's midpoint (:func:`ekf.propagate`); a GPS epoch first closes the running step, so
+       the update always meets a covariance at its own time;
+    3. when the GPS input carries an epoch newer than the last consumed (``t_s`` greater than
+       it) and ``t_s`` is this sample's time within half an IMU period (a receiver with an
+       unrestricted update at the same instants, like ``GpsReceiver``, or the test sources),
+       the innovation is formed against the INS solution now; when ``t_s`` is the *previous*
+       sample's time (a producer with a discrete update, such as ``GpsNavigator`` behind
+       ``GpsSolutionInL``, is read one IMU sample late), against the INS solution saved at the
+       previous sample, and the correction is applied now (the error state's change over one
+       sample, dv h, is neglected; the uncoupled reset carries the fix forward by the INS's own
+       increment). Any other new epoch is counted (``n_skipped``) and ignored. Then the closed-
+       loop feedback (:func:`ekf.feedback`).
+
+    Assumptions and limitations: S = B, no lever arm between the IMU and the antenna; the
+    15/17-state error model of :mod:`lvnav.navigation.ekf` (no scale factor, misalignment or
+    g-sensitivity states: their effect must be covered by Q); J2 neglected in the error
+    dynamics' gravity gradient; the mechanization at every IMU sample (no 1 Hz option); no
+    pad vertical aiding (a long pad hold without GPS diverges vertically); an epoch off the
+    IMU grid by more than half a period is ignored.
+
+    Paper: section II (the integration schemes: uncoupled, loosely coupled with the receiver's
+    filter in cascade, its "aggressive" variant, tightly coupled on pseudoranges and
+    pseudorange rates); section III (the SINS algorithm).
+    """
+
+    def __init__(self, onboard: OnboardModel, frame: LaunchFrame, scheme: str,
+                 accel: AccelerometerGrade, gyro: GyroGrade, p0_L, v0_L, q0_LB, t0_s: float,
+                 period_s: float = 0.01, offset_s: float | None = None,
+                 gps_period_s: float = 1.0, *, sigma_p0_m: float = 10.0,
+                 sigma_v0_m_s: float = 0.1, sigma_phi0_rad: float = 1e-3, P0=None,
+                 gate_probability: float = 0.9999, covariance_period_s: float = 0.1,
+                 bias_model: str = "random_constant", clock_allan=ekf.TCXO_ALLAN,
+                 clock0=None, sigma_clock0_m: float = 3.0e4, sigma_clock_drift0_m_s: float = 30.0,
+                 ure_sigma_m: float = 1.0, rate_sigma_floor_m_s: float = 0.02,
+                 correct_atmosphere: bool = True, loose_r_factor: float = 1.0,
+                 aggressive_r_factor: float | None = None,
+                 default_fix_sigmas=(10.0, 0.5)):
+        """
+        Args:
+            onboard: the onboard model (gravity g(X) of the mechanization).
+            frame: the launch frame L (GPS geometry of the tight scheme).
+            scheme: one of ``SCHEMES``.
+            accel, gyro: the IMU's grades: the filter's process noise
+                (:meth:`ekf.ProcessNoise.from_grades`) and its initial bias sigmas
+                (:func:`ekf.bias_sigmas`).
+            p0_L, v0_L, q0_LB: the INS solution at t0_s (m, m/s in L; attitude B to L).
+            t0_s: the start time, s from lift-off (the IMU's first latch).
+            period_s, offset_s: the IMU's sample period and first instant (default t0_s), s.
+            gps_period_s: the GPS epoch period, s (the default aggressive factor).
+            sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad: initial 1-sigma of the position (m),
+                velocity (m/s) and attitude (rad) errors, per axis; ignored with P0.
+            P0: an initial covariance (15, 15) or, for "tight", (17, 17) (a 15 x 15 one is
+                completed with the clock sigmas).
+            gate_probability: the chi-square gate of every update.
+            covariance_period_s: the covariance time-update step, a whole multiple of period_s.
+            bias_model: "random_constant" or "gauss_markov" (:meth:`ProcessNoise.from_grades`).
+            clock_allan: (h0, h_-2) of the receiver's oscillator (tight: clock process noise).
+            clock0: None (initialize from the first epoch) or (c dt_r m, c ddt_r m/s).
+            sigma_clock0_m, sigma_clock_drift0_m_s: the clock's initial sigmas with clock0.
+            ure_sigma_m, rate_sigma_floor_m_s: added in quadrature to the receiver's
+                thermal-noise sigmas (tight), as the receiver's own PVT does.
+            correct_atmosphere: model the ionospheric and tropospheric delays (tight).
+            loose_r_factor: R of a fix = factor times its covariance (loose schemes).
+            aggressive_r_factor: R of an extrapolated fix = factor times the fix's covariance;
+                default the number of covariance steps per GPS period.
+            default_fix_sigmas: (m, m/s) per axis, for a fix that carries no covariance.
+        """
+        super().__init__()
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
+        if not period_s > 0.0:
+            raise ValueError(f"period_s must be > 0, got {period_s}")
+        ratio = covariance_period_s / period_s
+        n_cov = round(ratio)
+        if n_cov < 1 or abs(ratio - n_cov) > 1e-9 * ratio:
+            raise ValueError(f"covariance_period_s = {covariance_period_s} is not a whole "
+                             f"number of IMU periods {period_s}")
+        self._scheme = scheme
+        self._onboard = onboard
+        self._frame = frame
+        self._period_s = float(period_s)
+        self._n_cov = int(n_cov)
+        self._tight = scheme == "tight"
+        self._n = ekf.N_TIGHT if self._tight else ekf.N_INS
+        self._noise = ekf.ProcessNoise.from_grades(
+            accel, gyro, bias_model, clock=clock_allan if self._tight else None)
+        self._gate = float(gate_probability)
+        self._ure = float(ure_sigma_m)
+        self._rate_floor = float(rate_sigma_floor_m_s)
+        self._atmosphere = bool(correct_atmosphere)
+        self._r_loose = float(loose_r_factor)
+        self._r_aggr = (max(1.0, gps_period_s / covariance_period_s - 1.0)
+                        if aggressive_r_factor is None else float(aggressive_r_factor))
+        sp, sv = default_fix_sigmas
+        self._R_default = np.diag([sp**2] * 3 + [sv**2] * 3)
+        offset = float(t0_s) if offset_s is None else float(offset_s)
+
+        n = self._n
+        if P0 is None:
+            sb_a, sb_g = ekf.bias_sigmas(accel, gyro)
+            P = ekf.initial_covariance(sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad, sb_a, sb_g)
+        else:
+            P = np.array(P0, dtype=float)
+        if P.shape == (ekf.N_INS, ekf.N_INS) and n == ekf.N_TIGHT:
+            P17 = np.zeros((n, n))
+            P17[:15, :15] = P
+            P17[15, 15] = sigma_clock0_m**2
+            P17[16, 16] = sigma_clock_drift0_m_s**2
+            P = P17
+        if P.shape != (n, n):
+            raise ValueError(f"P0 must be ({n}, {n}) for scheme {scheme!r}, got {P.shape}")
+        Pfull = np.zeros((_NMAX, _NMAX))
+        Pfull[:n, :n] = 0.5 * (P + P.T)
+
+        q0 = np.asarray(q0_LB, dtype=float)
+        q0 = q0 / np.linalg.norm(q0)
+        s0 = INTEGRATED_STATE.zeros()
+        s0[_I["t"]] = t0_s
+        s0[_S["p_L"]] = p0_L
+        s0[_S["v_L"]] = v0_L
+        s0[_S["q_LB"]] = q0
+        s0[_I["t_prev"]] = t0_s
+        s0[_S["p_prev_L"]] = p0_L
+        s0[_S["v_prev_L"]] = v0_L
+        s0[_S["P"]] = Pfull.ravel()
+        s0[_I["t_cov"]] = t0_s
+        s0[_S["q_cov_LB"]] = q0
+        s0[_I["t_gps"]] = -math.inf
+        s0[_I["nis_last"]] = math.nan
+        if self._tight and clock0 is not None:
+            s0[_S["x"].start + ekf.CLOCK] = clock0[0]
+            s0[_S["x"].start + ekf.CLOCK_DRIFT] = clock0[1]
+            s0[_I["clock_init"]] = 1.0
+        self._s0 = s0
+
+        self._imu = self.DeclareVectorInputPort("imu_measurement", msg.IMU_INCREMENTS.size)
+        self._obs = self.DeclareAbstractInputPort(
+            "gps_observables", AbstractValue.Make(msg.GPS_OBSERVABLES_NONE))
+        self._sol = self.DeclareAbstractInputPort(
+            "gps_solution", AbstractValue.Make(msg.NAV_INVALID))
+        self._state = self.DeclareDiscreteState(s0)
+        ticket = {self.discrete_state_ticket(self._state)}
+        self.DeclareAbstractOutputPort(
+            "nav_solution", lambda: AbstractValue.Make(msg.NAV_INVALID), self._calc_nav,
+            prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("filter_status", FILTER_STATUS.size, self._calc_status,
+                                     prerequisites_of_calc=ticket)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, offset, self._update)
+
+    # -- accessors ------------------------------------------------------------------------
+
+    @property
+    def scheme(self) -> str:
+        return self._scheme
+
+    @property
+    def n_states(self) -> int:
+        """15, or 17 for the tight scheme."""
+        return self._n
+
+    @property
+    def samples_per_covariance_step(self) -> int:
+        return self._n_cov
+
+    def initial_state(self) -> np.ndarray:
+        """The discrete state at t0_s (layout ``INTEGRATED_STATE``), a copy."""
+        return self._s0.copy()
+
+    def state_vector(self, context) -> np.ndarray:
+        """This system's discrete state in ``context`` (layout ``INTEGRATED_STATE``), a copy."""
+        return np.array(context.get_discrete_state(self._state).get_value())
+
+    def covariance(self, context) -> np.ndarray:
+        """The filter's covariance (n, n) in ``context``, a copy."""
+        s = context.get_discrete_state(self._state).get_value()
+        return _sym_from_flat(s[_S["P"]], self._n).copy()
+
+    def bias_estimates(self, context) -> tuple[np.ndarray, np.ndarray]:
+        """(b_a m/s^2, b_g rad/s) in B: the estimates fed back to the INS so far."""
+        s = context.get_discrete_state(self._state).get_value()
+        return np.array(s[_S["b_a_B"]]), np.array(s[_S["b_g_B"]])
+
+    # -- the update ------------------------------------------------------------------------
+
+    def _update(self, context, discrete_state):
+        s = np.array(context.get_discrete_state(self._state).get_value())
+        t = context.get_time()
+        t_last = float(s[_I["t"]])
+        if t <= t_last:
+            return EventStatus.DidNothing()  # the zero-length sample at the start instant
+        h = t - t_last
+        u = self._imu.Eval(context)
+        if self._scheme == "uncoupled":
+            dv = (float(u[0]), float(u[1]), float(u[2]))
+            dth = (float(u[3]), float(u[4]), float(u[5]))
+        else:
+            ba = s[_S["b_a_B"]]
+            bg = s[_S["b_g_B"]]
+            dv = (float(u[0] - ba[0] * h), float(u[1] - ba[1] * h), float(u[2] - ba[2] * h))
+            dth = (float(u[3] - bg[0] * h), float(u[4] - bg[1] * h), float(u[5] - bg[2] * h))
+        q = tuple(s[_S["q_LB"]].tolist())
+        dv_prev = tuple(s[_S["dv_prev_B"]].tolist())
+        dth_prev = tuple(s[_S["dtheta_prev_B"]].tolist())
+        p_old = tuple(s[_S["p_L"]].tolist())
+        v_old = tuple(s[_S["v_L"]].tolist())
+        dW = _velocity_increment_L(q, dv, dth, dv_prev, dth_prev)
+        q_new = _attitude_update(q, dth, dth_prev)
+        hh = 0.5 * h
+        p, v, _ = _translational_step(p_old, v_old, dW, (dW[0] * hh, dW[1] * hh, dW[2] * hh),
+                                      h, t_last, self._onboard)
+        # covariance-step accumulators
+        W = s[_S["dW_cov_L"]]
+        Sg = s[_S["dS_cov_L"]]
+        for i in range(3):
+            Sg[i] += (W[i] + 0.5 * dW[i]) * h
+            W[i] += dW[i]
+        s[_I["n_cov"]] += 1.0
+        s[_I["t"]] = t
+        s[_I["samples"]] += 1.0
+        s[_S["p_L"]] = p
+        s[_S["v_L"]] = v
+        s[_S["q_LB"]] = q_new
+        s[_S["w_IB_B"]] = (dth[0] / h, dth[1] / h, dth[2] / h)
+        s[_S["dv_prev_B"]] = dv
+        s[_S["dtheta_prev_B"]] = dth
+        s[_I["t_prev"]] = t_last
+        s[_S["p_prev_L"]] = p_old
+        s[_S["v_prev_L"]] = v_old
+
+        epoch = self._new_epoch(context, s, t, t_last, h)
+        if s[_I["n_cov"]] >= self._n_cov or (epoch is not None and s[_I["n_cov"]] > 0):
+            self._covariance_step(s, t, pseudo=epoch is None)
+        if epoch is not None:
+            self._measurement_update(s, t, *epoch)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(s)
+        return EventStatus.Succeeded()
+
+    def _new_epoch(self, context, s, t, t_last, h):
+        """(message, late) of a new GPS epoch to use at this sample, or None."""
+        port = self._obs if self._tight else self._sol
+        if not port.HasValue(context):
+            return None
+        m = port.Eval(context)
+        t_m = m.t_s
+        if not t_m > s[_I["t_gps"]]:  # also rejects nan (no epoch yet)
+            return None
+        if not self._tight and not m.valid:
+            return None  # an invalid solution is not an epoch to use; wait for a valid one
+        s[_I["t_gps"]] = t_m
+        tol = 0.5 * h
+        if abs(t_m - t) <= tol:
+            return m, False
+        if abs(t_m - t_last) <= tol:
+            return m, True
+        s[_I["n_skipped"]] += 1.0
+        return None
+
+    def _covariance_step(self, s, t, pseudo: bool):
+        n = self._n
+        t_cov = float(s[_I["t_cov"]])
+        dt = t - t_cov
+        W = s[_S["dW_cov_L"]].copy()
+        Sg = s[_S["dS_cov_L"]].copy()
+        q0 = s[_S["q_cov_LB"]]
+        q1 = s[_S["q_LB"]]
+        qm = q0 + q1 if float(q0 @ q1) >= 0.0 else q1 - q0
+        R_mid = quat_to_rotmat(qm / np.linalg.norm(qm))
+        xs, Ps = _S["x"], _S["P"]
+        x = s[xs][:n].copy()
+        P = _sym_from_flat(s[Ps], n)
+        r_L = ekf.geocentric_L(self._frame, s[_S["p_L"]])
+        x, P = ekf.propagate(x, P, W / dt, R_mid, r_L, dt, self._noise)
+        if (self._noise.accel_bias_time_s < math.inf
+                or self._noise.gyro_bias_time_s < math.inf):
+            b_a, b_g = ekf.propagate_bias_estimates(s[_S["b_a_B"]], s[_S["b_g_B"]], dt,
+                                                    self._noise)
+            s[_S["b_a_B"]] = b_a
+            s[_S["b_g_B"]] = b_g
+        self._store_filter(s, x, P)
+        if self._scheme == "loose_aggressive" and s[_I["fix_valid"]] > 0.5:
+            pf, vf, _ = _translational_step(tuple(s[_S["p_fix_L"]].tolist()),
+                                            tuple(s[_S["v_fix_L"]].tolist()),
+                                            tuple(W.tolist()), tuple(Sg.tolist()), dt, t_cov,
+                                            self._onboard)
+            s[_S["p_fix_L"]] = pf
+            s[_S["v_fix_L"]] = vf
+            if pseudo:
+                R = s[_S["R_fix"]].reshape(6, 6) * self._r_aggr
+                res = ekf.update_loose(x, P, s[_S["p_L"]], s[_S["v_L"]], np.concatenate(
+                    [pf, vf]), R, self._gate)
+                if not res.rejected[0]:
+                    s[_I["n_pseudo"]] += 1.0
+                self._store_filter(s, res.x, res.P)
+                self._feedback(s)
+        s[_I["t_cov"]] = t
+        s[_I["n_cov"]] = 0.0
+        s[_S["dW_cov_L"]] = 0.0
+        s[_S["dS_cov_L"]] = 0.0
+        s[_S["q_cov_LB"]] = q1
+
+    def _store_filter(self, s, x, P):
+        n = self._n
+        xs = _S["x"]
+        s[xs.start:xs.start + n] = x
+        Pf = s[_S["P"]].reshape(_NMAX, _NMAX)
+        Pf[:n, :n] = P
+        s[_S["P"]] = Pf.ravel()
+
+    def _feedback(self, s):
+        n = self._n
+        x = s[_S["x"]][:n]
+        p, v, q, b_a, b_g, x = ekf.feedback(x, s[_S["p_L"]], s[_S["v_L"]], s[_S["q_LB"]],
+                                            s[_S["b_a_B"]], s[_S["b_g_B"]])
+        s[_S["p_L"]] = p
+        s[_S["v_L"]] = v
+        s[_S["q_LB"]] = q
+        s[_S["b_a_B"]] = b_a
+        s[_S["b_g_B"]] = b_g
+        xs = _S["x"]
+        s[xs.start:xs.start + n] = x
+
+    def _measurement_update(self, s, t, m, late: bool):
+        n = self._n
+        x = s[_S["x"]][:n].copy()
+        P = _sym_from_flat(s[_S["P"]], n).copy()
+        p_now = s[_S["p_L"]].copy()
+        v_now = s[_S["v_L"]].copy()
+        p_ref = s[_S["p_prev_L"]].copy() if late else p_now
+        v_ref = s[_S["v_prev_L"]].copy() if late else v_now
+        s[_I["n_epochs"]] += 1.0
+        if self._tight:
+            self._tight_update(s, m, x, P, p_ref, v_ref)
+            return
+        z = np.concatenate([m.p_L, m.v_L])
+        R = (self._R_default if m.covariance is None else np.asarray(m.covariance))
+        R = R * self._r_loose
+        if self._scheme == "uncoupled":
+            y = z - np.concatenate([p_ref, v_ref])
+            s[_I["nis_last"]] = float(y @ np.linalg.solve(P[:6, :6] + R, y))
+            # carry a late fix forward by the INS's own increment over the sample
+            pz = m.p_L + (p_now - p_ref)
+            vz = m.v_L + (v_now - v_ref)
+            p, v, P = ekf.reset_uncoupled(pz, vz, P, R)
+            s[_S["p_L"]] = p
+            s[_S["v_L"]] = v
+            x[:6] = 0.0
+            self._store_filter(s, x, P)
+            s[_I["n_used"]] += 1.0
+            return
+        res = ekf.update_loose(x, P, p_ref, v_ref, z, R, self._gate)
+        s[_I["nis_last"]] = float(res.nis[0])
+        s[_I["n_used"]] += res.n_accepted
+        s[_I["n_rejected"]] += res.n_rejected
+        self._store_filter(s, res.x, res.P)
+        if self._scheme == "loose_aggressive" and not res.rejected[0]:
+            s[_I["fix_valid"]] = 1.0  # a gated-out fix is not extrapolated either
+            s[_S["p_fix_L"]] = m.p_L + (p_now - p_ref)
+            s[_S["v_fix_L"]] = m.v_L + (v_now - v_ref)
+            s[_S["R_fix"]] = R.ravel()
+        self._feedback(s)
+
+    def _tight_update(self, s, obs, x, P, p_ref, v_ref):
+        k = len(obs)
+        if k == 0:
+            return
+        frame = self._frame
+        sats = (obs.sat_p_E, obs.sat_v_E, obs.sat_clock_s, obs.sat_clock_drift)
+        corr = None
+        if self._atmosphere:
+            p_E = frame.p_E_from_I(frame.p_I_from_L(p_ref), obs.t_s)
+            iono, tropo = atmospheric_corrections(obs, p_E)
+            corr = iono + tropo
+        rho = np.asarray(obs.pseudorange_m, dtype=float)
+        rate = np.asarray(obs.pseudorange_rate_m_s, dtype=float)
+        if s[_I["clock_init"]] < 0.5:
+            rc = rho if corr is None else rho - corr
+            c, d = ekf.clock_from_pseudoranges(frame, obs.t_s, p_ref, v_ref, rc, rate, *sats)
+            x[ekf.CLOCK], x[ekf.CLOCK_DRIFT] = c, d
+            # the median residual's error is the INS error along the lines of sight plus noise
+            P[15:, :] = 0.0
+            P[:, 15:] = 0.0
+            P[ekf.CLOCK, ekf.CLOCK] = float(np.trace(P[:3, :3])) + 25.0 + self._ure**2
+            P[ekf.CLOCK_DRIFT, ekf.CLOCK_DRIFT] = float(np.trace(P[3:6, 3:6])) + 1.0
+            s[_I["clock_init"]] = 1.0
+        s_p = np.sqrt(np.asarray(obs.sigma_pseudorange_m, dtype=float) ** 2 + self._ure**2)
+        s_d = np.sqrt(np.asarray(obs.sigma_rate_m_s, dtype=float) ** 2 + self._rate_floor**2)
+        res = ekf.update_tight(x, P, frame, obs.t_s, p_ref, v_ref, rho, rate, *sats, s_p, s_d,
+                               self._gate, corr)
+        s[_I["nis_last"]] = float(np.mean(res.nis))
+        s[_I["n_used"]] += res.n_accepted
+        s[_I["n_rejected"]] += res.n_rejected
+        self._store_filter(s, res.x, res.P)
+        self._feedback(s)
+
+    # -- outputs ---------------------------------------------------------------------------
+
+    def _calc_nav(self, context, output):
+        s = context.get_discrete_state(self._state).get_value()
+        P = s[_S["P"]].reshape(_NMAX, _NMAX)[:6, :6]
+        output.set_value(msg.NavSolution.make(
+            s[_I["t"]], s[_S["p_L"]], s[_S["v_L"]], s[_S["q_LB"]], s[_S["w_IB_B"]],
+            source=self._scheme, covariance=P))
+
+    def _calc_status(self, context, output):
+        s = context.get_discrete_state(self._state).get_value()
+        Pf = s[_S["P"]]
+        d = np.sqrt(np.maximum(Pf[:6 * (_NMAX + 1):_NMAX + 1], 0.0))
+        xs = _S["x"].start
+        clock = ((s[xs + ekf.CLOCK], s[xs + ekf.CLOCK_DRIFT])
+                 if self._tight and s[_I["clock_init"]] > 0.5 else (math.nan, math.nan))
+        out = np.empty(FILTER_STATUS.size)
+        out[0] = s[_I["t"]]
+        out[1] = s[_I["n_used"]]
+        out[2] = s[_I["n_rejected"]]
+        out[3] = s[_I["nis_last"]]
+        out[4:10] = d
+        out[10] = s[_I["n_epochs"]]
+        out[11] = s[_I["n_pseudo"]]
+        out[12:14] = clock
+        output.SetFromVector(out)
+
+
+
+__all__ = ["FILTER_STATUS", "INTEGRATED_STATE", "SCHEMES", "IntegratedStrapdownNavigator"]

@@ -1,0 +1,374 @@
+"""The integrated strapdown navigator (lvnav.navigation.integrated) in small Drake diagrams.
+
+Synthetic truth: a non-rotating vehicle with a constant specific force in L, flying from the
+pad under the onboard model's own gravity (so the mechanization meets no model error), its
+trajectory integrated by RK4 on the IMU grid. Sources (tiny LeafSystems with periodic
+unrestricted updates, as the real sensors):
+- IMU increments: exact increments plus a known accelerometer and gyro bias and the grades'
+  white noise;
+- GPS fixes (NavSolution in L with covariance): the truth plus white noise of known sigma;
+- GPS observables: 6 (or 3) satellites at fixed ECEF positions, pseudoranges and rates from
+  the truth (ekf.predict_pseudoranges, itself checked in test_ekf against the inertial
+  light-time range), a receiver clock bias and drift, white noise.
+
+References (each test names its own): the free INS (StrapdownNavigator on the same IMU), the
+filter's own covariance (position NEES against the chi-square quantile, Bar-Shalom, Li and
+Kirubarajan 2001, section 5.4.2), the GPS noise for the uncoupled reset, Drake's algebraic-loop
+check at Build() (DESIGN section 10).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from scipy.stats import chi2
+
+from lvnav import messages as msg
+from lvnav.frames import (
+    LaunchFrame,
+    R_EN_enu,
+    quat_from_rotation_vector,
+    quat_multiply,
+    rotmat_from_pitch_yaw_roll,
+    rotmat_to_quat,
+)
+from lvnav.navigation import ekf
+from lvnav.navigation.integrated import (
+    FILTER_STATUS,
+    INTEGRATED_STATE,
+    IntegratedStrapdownNavigator,
+)
+from lvnav.navigation.onboard_model import OnboardModel
+from lvnav.navigation.strapdown import StrapdownNavigator
+from lvnav.sensors.grades import DEG_PER_H_IN_RAD_S, AccelerometerGrade, GyroGrade
+
+KOUROU = (math.radians(5.236), math.radians(-52.775), 0.0, math.radians(20.0), 1.3)
+FRAME = LaunchFrame.from_site(*KOUROU)
+ONBOARD = OnboardModel(FRAME)
+H = 0.01
+T_END = 200.0
+ACCEL = AccelerometerGrade(scale_factor_ppm=0.0, misalignment_arcsec=0.0)
+GYRO = GyroGrade(scale_factor_ppm=0.0, misalignment_arcsec=0.0, g_sensitivity_deg_h_per_g=0.0)
+B_A = np.array([1.0e-3, -8.0e-4, 6.0e-4])  # m/s^2, about 100 ug
+B_G = np.array([0.8, -1.0, 0.6]) * DEG_PER_H_IN_RAD_S
+SIGMA_P, SIGMA_V = 3.0, 0.1  # GPS fix noise, m and m/s per axis
+F_L = np.array([3.0, 14.0, 0.5])  # constant specific force, m/s^2 in L
+R_LB = rotmat_from_pitch_yaw_roll(1.3, 0.02, 0.1)
+Q_LB = rotmat_to_quat(R_LB)
+CLOCK_M, DRIFT_M_S = 3.0e3, 3.0
+E0 = np.array([5.0, -3.0, 4.0, 0.05, -0.04, 0.03])  # initial INS error (truth - INS)
+PHI0 = np.array([3e-4, -2e-4, 4e-4])
+
+
+class Truth:
+    """p, v on the grid t_k = k H by RK4 of p'' = F_L + g(p, t) (the onboard J2 field)."""
+
+    def __init__(self, t_end=T_END):
+        n = round(t_end / H) + 2
+        p = np.zeros((n, 3))
+        v = np.zeros((n, 3))
+        p[0], v[0] = ONBOARD.pad_state_L(0.0)
+
+        def acc(pp, t):
+            return F_L + np.array(ONBOARD.gravity_L_xyz(pp[0], pp[1], pp[2], t))
+
+        for k in range(n - 1):
+            t = k * H
+            x, u = p[k], v[k]
+            a1 = acc(x, t)
+            a2 = acc(x + 0.5 * H * u, t + 0.5 * H)
+            a3 = acc(x + 0.5 * H * u + 0.25 * H * H * a1, t + 0.5 * H)
+            a4 = acc(x + H * u + 0.5 * H * H * a2, t + H)
+            p[k + 1] = x + H * u + H * H / 6.0 * (a1 + a2 + a3)
+            v[k + 1] = u + H / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+        self.p, self.v = p, v
+
+    def at(self, t):
+        k = round(t / H)
+        return self.p[k], self.v[k]
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return Truth()
+
+
+class ImuSource(LeafSystem):
+    """IMU_INCREMENTS of the truth: f_B H + b_a H + VRW noise, b_g H + ARW noise."""
+
+    def __init__(self, seed=1):
+        super().__init__()
+        self._f_B = R_LB.T @ F_L
+        self._seed = seed
+        self._x = self.DeclareDiscreteState(6)
+        self.DeclareStateOutputPort("measurement", self._x)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(H, 0.0, self._update)
+
+    def _update(self, context, state):
+        k = round(context.get_time() / H)
+        if k == 0:
+            return
+        rng = np.random.default_rng([self._seed, k])
+        w = rng.standard_normal(6)
+        dv = (self._f_B + B_A) * H + ACCEL.vrw_si * math.sqrt(H) * w[:3]
+        dth = B_G * H + GYRO.arw_si * math.sqrt(H) * w[3:]
+        state.get_mutable_discrete_state(self._x).SetFromVector(np.concatenate([dv, dth]))
+
+
+class FixSource(LeafSystem):
+    """GPS fixes (NavSolution in L) of the truth plus white noise, at 1 Hz; ``late`` emits
+    each epoch one IMU sample after it (a discrete producer read one sample late)."""
+
+    def __init__(self, truth, seed=2, late=False):
+        super().__init__()
+        self._truth = truth
+        self._seed = seed
+        self._late = late
+        self._x = self.DeclareAbstractState(AbstractValue.Make(msg.NAV_INVALID))
+        self.DeclareStateOutputPort("nav_solution", self._x)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(1.0, H if late else 0.0, self._update)
+
+    def _update(self, context, state):
+        t = round(context.get_time() - (H if self._late else 0.0), 9)
+        p, v = self._truth.at(t)
+        rng = np.random.default_rng([self._seed, round(t)])
+        n = rng.standard_normal(6)
+        cov = np.diag([SIGMA_P**2] * 3 + [SIGMA_V**2] * 3)
+        state.get_mutable_abstract_state(self._x).set_value(msg.NavSolution.make(
+            t, p + SIGMA_P * n[:3], v + SIGMA_V * n[3:], [1.0, 0.0, 0.0, 0.0], np.zeros(3),
+            source="gps_test", covariance=cov))
+
+
+def _sky_E(k):
+    """k satellites at fixed ECEF positions 2.2e4 km from the pad, spread over its sky."""
+    az = np.linspace(0.0, 2 * math.pi, k, endpoint=False) + 0.4
+    el = np.radians(np.linspace(20.0, 75.0, k))
+    enu = np.stack([np.cos(el) * np.sin(az), np.cos(el) * np.cos(az), np.sin(el)], axis=1)
+    return FRAME.p_EL_E + 2.2e7 * enu @ R_EN_enu(FRAME.lat_rad, FRAME.lon_rad).T
+
+
+class ObservablesSource(LeafSystem):
+    """GpsObservables of the truth from satellites at fixed ECEF positions, at 1 Hz."""
+
+    def __init__(self, truth, n_sats, seed=3, sigma_pr=1.0, sigma_rate=0.05):
+        super().__init__()
+        self._truth = truth
+        self._sat_p = _sky_E(n_sats)
+        self._seed = seed
+        self._s = (sigma_pr, sigma_rate)
+        self._x = self.DeclareAbstractState(AbstractValue.Make(msg.GPS_OBSERVABLES_NONE))
+        self.DeclareStateOutputPort("observables", self._x)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(1.0, 0.0, self._update)
+
+    def _update(self, context, state):
+        t = context.get_time()
+        p, v = self._truth.at(t)
+        k = len(self._sat_p)
+        zero = np.zeros(k)
+        sat_v = np.zeros((k, 3))
+        rho, rate, _ = ekf.predict_pseudoranges(FRAME, t, p, v, self._sat_p, sat_v, zero, zero,
+                                                CLOCK_M + DRIFT_M_S * t, DRIFT_M_S)
+        rng = np.random.default_rng([self._seed, round(t)])
+        rho = rho + self._s[0] * rng.standard_normal(k)
+        rate = rate + self._s[1] * rng.standard_normal(k)
+        state.get_mutable_abstract_state(self._x).set_value(msg.GpsObservables.make(
+            t, 2300, 1.0e5 + t, np.arange(1, k + 1), rho, rate, self._sat_p, sat_v, zero, zero,
+            sigma_pseudorange_m=np.full(k, self._s[0]), sigma_rate_m_s=np.full(k, self._s[1])))
+
+
+def _initial():
+    p0, v0 = ONBOARD.pad_state_L(0.0)
+    q0 = quat_multiply(quat_from_rotation_vector(-PHI0), Q_LB)
+    return p0 - E0[:3], v0 - E0[3:], q0
+
+
+def _run(truth, scheme, gps="fix", n_sats=6, t_end=T_END, late=False, free=True, **kw):
+    """Simulate; returns (navigator, context, free-INS nav solution or None, diagram)."""
+    b = DiagramBuilder()
+    imu = b.AddSystem(ImuSource())
+    p0, v0, q0 = _initial()
+    nav = b.AddSystem(IntegratedStrapdownNavigator(ONBOARD, FRAME, scheme, ACCEL, GYRO, p0, v0,
+                                                   q0, 0.0, period_s=H, **kw))
+    b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
+    if gps == "fix":
+        src = b.AddSystem(FixSource(truth, late=late))
+        b.Connect(src.get_output_port(), nav.GetInputPort("gps_solution"))
+    elif gps == "obs":
+        src = b.AddSystem(ObservablesSource(truth, n_sats))
+        b.Connect(src.get_output_port(), nav.GetInputPort("gps_observables"))
+    ins = None
+    if free:
+        ins = b.AddSystem(StrapdownNavigator(ONBOARD, p0, v0, q0, 0.0, period_s=H))
+        b.Connect(imu.get_output_port(), ins.get_input_port())
+    d = b.Build()
+    sim = Simulator(d)
+    sim.AdvanceTo(t_end)
+    ctx = sim.get_context()
+    free_sol = None if ins is None else ins.get_output_port().Eval(
+        ins.GetMyContextFromRoot(ctx))
+    return nav, nav.GetMyContextFromRoot(ctx), free_sol
+
+
+def _errors(truth, sol):
+    p, v = truth.at(sol.t_s)
+    return p - sol.p_L, v - sol.v_L
+
+
+@pytest.fixture(scope="module")
+def loose_run(truth):
+    return _run(truth, "loose")
+
+
+def test_loose_error_within_its_covariance_and_far_below_the_free_ins(truth, loose_run):
+    """Reference: the filter's covariance (position NEES below chi2(0.999, 3)) and the free
+    INS (StrapdownNavigator on the same increments) after 200 s."""
+    nav, ctx, free = loose_run
+    sol = nav.GetOutputPort("nav_solution").Eval(ctx)
+    assert sol.source == "loose" and sol.covariance.shape == (6, 6)
+    e_p, e_v = _errors(truth, sol)
+    e_free, _ = _errors(truth, free)
+    P = sol.covariance
+    assert e_p @ np.linalg.solve(P[:3, :3], e_p) < chi2.ppf(0.999, 3)
+    assert e_v @ np.linalg.solve(P[3:, 3:], e_v) < chi2.ppf(0.999, 3)
+    assert np.linalg.norm(e_free) > 50.0  # the biases' drift over 200 s
+    assert np.linalg.norm(e_p) < 0.05 * np.linalg.norm(e_free)
+    assert np.all(np.sqrt(np.diag(P[:3, :3])) < SIGMA_P)
+    # the accelerometer bias along the specific force is observable (across it, it trades
+    # with the tilt without manoeuvres: Groves, 2nd ed., section 14.4), and is estimated
+    b_a, _ = nav.bias_estimates(ctx)
+    f_hat = R_LB.T @ F_L / np.linalg.norm(F_L)
+    assert abs((b_a - B_A) @ f_hat) < 0.2 * abs(B_A @ f_hat)
+
+
+def test_each_epoch_is_consumed_once(truth, loose_run):
+    """Reference: the epoch count (200 epochs in (0, 200 s], one update each), both for a
+    producer at the same instant and for one read one IMU sample late."""
+    nav, ctx, _ = loose_run
+    st = nav.GetOutputPort("filter_status").Eval(ctx)
+    t_state = st[FILTER_STATUS.index("t")]
+    n_expected = math.floor(t_state + 1e-9) + 1  # the epoch at 0 is used at the first sample
+    assert st[FILTER_STATUS.index("n_epochs")] == n_expected
+    assert (st[FILTER_STATUS.index("n_measurements_used")]
+            + st[FILTER_STATUS.index("n_rejected_total")]) == n_expected
+    s = nav.state_vector(ctx)
+    assert s[INTEGRATED_STATE.index("n_skipped")] == 0
+    nav2, ctx2, _ = _run(truth, "loose", t_end=20.0, late=True, free=False)
+    st2 = nav2.GetOutputPort("filter_status").Eval(ctx2)
+    assert st2[FILTER_STATUS.index("n_epochs")] == math.floor(st2[0] - H + 1e-9) + 1
+    sol = nav2.GetOutputPort("nav_solution").Eval(ctx2)
+    e_p, _ = _errors(truth, sol)
+    assert np.linalg.norm(e_p) < 3.0 * SIGMA_P
+
+
+def test_uncoupled_error_is_the_gps_noise(truth):
+    """Reference: the GPS fix noise (3 m, 0.1 m/s per axis): after the reset the INS error is
+    the last fix's error plus at most one second of INS drift; the covariance is the fix's."""
+    nav, ctx, free = _run(truth, "uncoupled")
+    sol = nav.GetOutputPort("nav_solution").Eval(ctx)
+    e_p, e_v = _errors(truth, sol)
+    assert np.linalg.norm(e_p) < 4.0 * SIGMA_P * math.sqrt(3.0)
+    assert np.linalg.norm(e_v) < 6.0 * SIGMA_V * math.sqrt(3.0)
+    assert np.linalg.norm(e_p) < 0.15 * np.linalg.norm(_errors(truth, free)[0])
+    assert np.all(np.diag(sol.covariance)[:3] >= SIGMA_P**2 - 1e-9)
+
+
+def test_loose_aggressive_runs_and_uses_extrapolated_fixes(truth):
+    """Reference: the free INS and the pseudo-update count (9 per 1 s GPS period at 0.1 s)."""
+    nav, ctx, free = _run(truth, "loose_aggressive", t_end=60.0)
+    st = nav.GetOutputPort("filter_status").Eval(ctx)
+    assert st[FILTER_STATUS.index("n_pseudo")] > 0.8 * 9 * 60
+    e_p, _ = _errors(truth, nav.GetOutputPort("nav_solution").Eval(ctx))
+    assert np.linalg.norm(e_p) < 3.0 * SIGMA_P * math.sqrt(3.0)
+
+
+@pytest.mark.parametrize("n_sats", [6, 3])
+def test_tight_converges_and_three_satellites_stay_bounded(truth, n_sats):
+    """Reference: the filter's covariance (NEES, 6 satellites), the free INS (3 satellites:
+    fewer than four, no snapshot fix, still far better than the free INS), the true clock."""
+    nav, ctx, free = _run(truth, "tight", gps="obs", n_sats=n_sats, correct_atmosphere=False)
+    sol = nav.GetOutputPort("nav_solution").Eval(ctx)
+    assert sol.source == "tight"
+    e_p, _ = _errors(truth, sol)
+    e_free = np.linalg.norm(_errors(truth, free)[0])
+    st = nav.GetOutputPort("filter_status").Eval(ctx)
+    if n_sats == 6:
+        P = sol.covariance
+        assert e_p @ np.linalg.solve(P[:3, :3], e_p) < chi2.ppf(0.999, 3)
+        assert np.linalg.norm(e_p) < 0.05 * e_free
+        clock = st[FILTER_STATUS.index("clock_m")]
+        assert abs(clock - (CLOCK_M + DRIFT_M_S * st[0])) < 20.0
+    else:
+        assert np.linalg.norm(e_p) < 0.3 * e_free
+    assert st[FILTER_STATUS.index("n_rejected_total")] <= 2
+
+
+class _Consumer(LeafSystem):
+    """A direct-feedthrough consumer: NavSolution in, a 6-vector out."""
+
+    def __init__(self):
+        super().__init__()
+        self._u = self.DeclareAbstractInputPort("nav", AbstractValue.Make(msg.NAV_INVALID))
+        self.DeclareVectorOutputPort("y", 6, self._calc)
+
+    def _calc(self, context, out):
+        sol = self._u.Eval(context)
+        out.SetFromVector(np.concatenate([sol.p_L, sol.v_L]) * 0.0)
+
+
+def test_nav_solution_depends_on_state_only():
+    """Reference: Drake's algebraic-loop detection at Build() (DESIGN section 10): a loop
+    nav_solution -> direct-feedthrough consumer -> imu_measurement builds and runs."""
+    p0, v0, q0 = _initial()
+    nav = IntegratedStrapdownNavigator(ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0, q0, 0.0)
+    for i in range(nav.num_input_ports()):
+        for o in range(nav.num_output_ports()):
+            assert not nav.HasDirectFeedthrough(i, o)
+    b = DiagramBuilder()
+    b.AddSystem(nav)
+    c = b.AddSystem(_Consumer())
+    b.Connect(nav.GetOutputPort("nav_solution"), c.get_input_port())
+    b.Connect(c.get_output_port(), nav.GetInputPort("imu_measurement"))
+    sim = Simulator(b.Build())
+    sim.AdvanceTo(0.5)  # gps inputs unconnected: a free INS on zero increments
+    st = nav.GetOutputPort("filter_status").Eval(nav.GetMyContextFromRoot(sim.get_context()))
+    assert st[FILTER_STATUS.index("n_epochs")] == 0
+
+
+def test_same_inputs_give_the_same_outputs(truth):
+    """Reference: bitwise equality of two runs and of a cloned context re-run."""
+    a_nav, a_ctx, _ = _run(truth, "loose", t_end=12.0, free=False)
+    b_nav, b_ctx, _ = _run(truth, "loose", t_end=12.0, free=False)
+    assert np.array_equal(a_nav.state_vector(a_ctx), b_nav.state_vector(b_ctx))
+    # clone mid-run and continue both
+    b = DiagramBuilder()
+    imu = b.AddSystem(ImuSource())
+    p0, v0, q0 = _initial()
+    nav = b.AddSystem(IntegratedStrapdownNavigator(ONBOARD, FRAME, "loose", ACCEL, GYRO, p0,
+                                                   v0, q0, 0.0))
+    src = b.AddSystem(FixSource(truth))
+    b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
+    b.Connect(src.get_output_port(), nav.GetInputPort("gps_solution"))
+    d = b.Build()
+    sim = Simulator(d)
+    sim.AdvanceTo(5.0)
+    ctx2 = sim.get_context().Clone()
+    sim.AdvanceTo(9.0)
+    sim2 = Simulator(d, ctx2)
+    sim2.AdvanceTo(9.0)
+    x1 = nav.state_vector(nav.GetMyContextFromRoot(sim.get_context()))
+    x2 = nav.state_vector(nav.GetMyContextFromRoot(sim2.get_context()))
+    assert np.array_equal(x1, x2)
+
+
+def test_constructor_checks():
+    p0, v0, q0 = _initial()
+    with pytest.raises(ValueError, match="scheme"):
+        IntegratedStrapdownNavigator(ONBOARD, FRAME, "ultra", ACCEL, GYRO, p0, v0, q0, 0.0)
+    with pytest.raises(ValueError, match="whole number"):
+        IntegratedStrapdownNavigator(ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0, q0, 0.0,
+                                     covariance_period_s=0.015)
+    tight = IntegratedStrapdownNavigator(ONBOARD, FRAME, "tight", ACCEL, GYRO, p0, v0, q0, 0.0)
+    assert tight.n_states == 17
