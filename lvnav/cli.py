@@ -107,9 +107,15 @@ def _print_summary(s: dict) -> None:
     ne = s.get("navigation_error")
     if ne:
         x, y, z = ne["position_L_m"]
-        print(f"navigation error ({ne['source']}) at {ne['event']}: position {ne['position_m']:.1f}"
+        source = ne["source"] if ne.get("scheme", "none") == "none" else (
+            f"{ne['source']} + GPS, {ne['scheme']}")
+        print(f"navigation error ({source}) at {ne['event']}: position {ne['position_m']:.1f}"
               f" m (X {x:.1f}, Y {y:.1f}, Z {z:.1f}), velocity {ne['velocity_m_s']:.2f} m/s, "
               f"radius {ne['radius_m']:.1f} m")
+        if "position_sigma_m" in ne:
+            print(f"  the filter's own 1-sigma: position {ne['position_sigma_m']:.1f} m, velocity "
+                  f"{ne['velocity_sigma_m_s']:.3f} m/s; {ne['rejected_measurements']} "
+                  f"measurements rejected by the gate")
     gps = s.get("gps")
     if gps and "error" in gps:
         e = gps["error"]

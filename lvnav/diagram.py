@@ -45,6 +45,7 @@ from lvnav.navigation.alignment import (
 )
 from lvnav.navigation.gps_pvt import GpsNavigator
 from lvnav.navigation.gps_solution_L import GpsSolutionInL
+from lvnav.navigation.integrated import IntegratedStrapdownNavigator
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.perfect import PerfectNavigation
 from lvnav.navigation.platform import PlatformNavigator
@@ -249,6 +250,17 @@ def pad_rest_measurands(scenario: Scenario, frame: LaunchFrame) -> tuple[np.ndar
     return R_LtB.T @ f_Lt, R_LtB.T @ w_Lt
 
 
+def alignment_sigmas_L(accel: AccelerometerGrade, gyro: GyroGrade, latitude_deg: float):
+    """The attitude 1-sigma the pad alignment leaves, per axis of L (rad): the level errors
+    about X_L and Z_L from the accelerometer bias (b / g) and the azimuth about Y_L from the
+    east gyro bias (b / (omega_E cos lat)), the closed forms of lvnav.navigation.alignment,
+    doubled to cover the misalignments, the noise and the small-angle limit of the filter."""
+    level = accel.bias_si / 9.80665
+    azimuth = gyro.bias_si / (OMEGA_E_RAD_S * math.cos(math.radians(latitude_deg)))
+    floor = 1e-5  # an error-free grade still starts with some attitude uncertainty
+    return [2.0 * max(level, floor), 2.0 * max(azimuth, floor), 2.0 * max(level, floor)]
+
+
 def add_strapdown_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
                              frame: LaunchFrame) -> dict[str, object]:
     """The StrapdownImu and the StrapdownNavigator, aligned on the pad by vector matching.
@@ -277,6 +289,19 @@ def add_strapdown_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
         f_mean, w_mean, math.radians(site.latitude_deg), math.radians(site.longitude_deg),
         math.radians(scenario.launch.azimuth_deg), h_m=site.height_m, t_s=start,
         n_zonal=onboard.n_zonal)
+    if scenario.integration != "none":
+        p0, v0 = onboard.pad_state_L(start)
+        nav = builder.AddNamedSystem(
+            "IntegratedNavigator",
+            IntegratedStrapdownNavigator(
+                onboard, frame, scenario.integration, accel, gyro, p0, v0, alignment.q_LB, start,
+                period_s=period, offset_s=start,
+                gps_period_s=clock.period_s(r.onboard_clock_hz, r.gps_hz),
+                sigma_phi0_rad=alignment_sigmas_L(accel, gyro, site.latitude_deg)))
+        builder.Connect(plant.GetOutputPort("sensed_integrals"),
+                        imu.GetInputPort("sensed_integrals"))
+        builder.Connect(imu.GetOutputPort("measurement"), nav.GetInputPort("imu_measurement"))
+        return {"StrapdownImu": imu, "IntegratedNavigator": nav, "alignment": alignment}
     nav = builder.AddNamedSystem(
         "StrapdownNavigator",
         StrapdownNavigator.on_pad(
@@ -317,7 +342,8 @@ def add_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
     """The navigation source the scenario names; returns (systems, its nav_solution port)."""
     if scenario.navigation == "sins":
         systems = add_strapdown_navigation(builder, scenario, plant, frame)
-        return systems, systems["StrapdownNavigator"].GetOutputPort("nav_solution")
+        name = "IntegratedNavigator" if "IntegratedNavigator" in systems else "StrapdownNavigator"
+        return systems, systems[name].GetOutputPort("nav_solution")
     if scenario.navigation == "gsp":
         systems = add_platform_navigation(builder, scenario, plant, frame)
         return systems, systems["PlatformNavigator"].GetOutputPort("nav_solution")
@@ -486,6 +512,14 @@ def build_diagram(scenario: Scenario) -> BuiltDiagram:
             systems["Guidance"].GetOutputPort("guidance_command"), builder, period)
     if scenario.gps.enabled:
         systems.update(add_gps(builder, scenario, plant, frame))
+        if "IntegratedNavigator" in systems:  # the GPS side of the integration scheme
+            nav = systems["IntegratedNavigator"]
+            builder.Connect(systems["GpsReceiver"].GetOutputPort("observables"),
+                            nav.GetInputPort("gps_observables"))
+            builder.Connect(systems["GpsSolutionInL"].GetOutputPort("nav_solution"),
+                            nav.GetInputPort("gps_solution"))
+            loggers["filter_status"] = LogVectorOutput(nav.GetOutputPort("filter_status"),
+                                                       builder, scenario.simulation.log_period_s)
         gps_period = clock.period_s(scenario.rates.onboard_clock_hz, scenario.rates.gps_hz)
         loggers["gps_error"] = LogVectorOutput(
             systems["GpsErrorMonitor"].GetOutputPort("navigation_error"), builder, gps_period)

@@ -315,6 +315,7 @@ class Scenario:
     name: str = ""
     seed: int = 0
     navigation: str = "perfect"  # what guidance flies on: "perfect" (the truth), "gsp", "sins"
+    integration: str = "none"  # GPS/INS scheme: none, uncoupled, loose, loose_aggressive, tight
     launch: Launch = field(default_factory=Launch)
     target_orbit: TargetOrbit = field(default_factory=TargetOrbit)
     vehicle: Vehicle = field(default_factory=Vehicle)
@@ -331,6 +332,7 @@ class Scenario:
 
 PLANT_MODES = ("kinematic", "six_dof")
 NAVIGATION_SOURCES = ("perfect", "gsp", "sins")
+INTEGRATION_SCHEMES = ("none", "uncoupled", "loose", "loose_aggressive", "tight")
 ONBOARD_MODELS = ("onboard", "truth")
 INTEGRATORS = ("runge_kutta2", "runge_kutta3", "runge_kutta5")
 STAGE_KINDS = ("solid", "liquid")
@@ -585,6 +587,13 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
     _validate_guidance(c, s.guidance, s.autopilot, s.vehicle)
     _validate_rates(c, s.rates)
     c.one_of("navigation", s.navigation, NAVIGATION_SOURCES)
+    c.one_of("integration", s.integration, INTEGRATION_SCHEMES)
+    if s.integration != "none":
+        if s.navigation != "sins":
+            c.fail("integration", f"the integration schemes aid the strapdown INS "
+                   f"(navigation: sins), not navigation: {s.navigation}")
+        if not s.gps.enabled:
+            c.fail("integration", f"integration: {s.integration} needs gps.enabled: true")
     _validate_ins(c, s.ins)
     _validate_gps(c, s.gps)
     m = s.simulation

@@ -44,6 +44,7 @@ class RunResult:
     navigation_error: np.ndarray | None = None  # (n, NAVIGATION_ERROR.size), one row per t
     gps_error: np.ndarray | None = None  # the receiver's own solution against the truth, the same
     gps_status: np.ndarray | None = None  # (n, GPS_STATUS.size): t, satellites used, PDOP, valid
+    filter_status: np.ndarray | None = None  # (n, FILTER_STATUS.size) of an integration scheme
 
 
 _AFTER_LAST_BURN_S = 5.0
@@ -136,6 +137,8 @@ def run(scenario: Scenario, progress=None) -> RunResult:
     if "navigation_error" in built.loggers:
         extras["navigation_error"] = _navigation_error_rows(
             built.loggers["navigation_error"].FindLog(context).data().T)
+    if "filter_status" in built.loggers:
+        extras["filter_status"] = built.loggers["filter_status"].FindLog(context).data().T.copy()
     if "gps_error" in built.loggers:
         extras["gps_error"] = _navigation_error_rows(
             built.loggers["gps_error"].FindLog(context).data().T)
@@ -183,7 +186,23 @@ def navigation_error_summary(result: RunResult) -> dict | None:
     at = error_at(result.navigation_error[:, ne.index("t")], result.navigation_error, t_sep)
     if at is None:
         return None
-    return {"event": name, "source": result.scenario.navigation, **at}
+    out = {"event": name, "source": result.scenario.navigation,
+           "scheme": result.scenario.integration, **at}
+    fs = result.filter_status
+    if fs is not None and len(fs) >= 2:
+        from lvnav.navigation.integrated import FILTER_STATUS as FS
+
+        t = fs[:, FS.index("t")]
+        sp = np.array([np.interp(t_sep, t, fs[:, FS.sigma_p_L.start + k]) for k in range(3)])
+        sv = np.array([np.interp(t_sep, t, fs[:, FS.sigma_v_L.start + k]) for k in range(3)])
+        before = t <= t_sep
+        out["position_sigma_m"] = float(np.linalg.norm(sp))
+        out["velocity_sigma_m_s"] = float(np.linalg.norm(sv))
+        out["position_sigma_L_m"] = [float(x) for x in sp]
+        out["velocity_sigma_L_m_s"] = [float(x) for x in sv]
+        out["rejected_measurements"] = int(fs[before][-1, FS.index("n_rejected_total")]
+                                           if before.any() else 0)
+    return out
 
 
 def gps_visibility(result: RunResult, step_s: float = 1.0, t_max_s: float | None = None):

@@ -29,6 +29,14 @@ NAVIGATION_SYSTEMS = {
 }
 
 
+def test_an_integration_scheme_replaces_the_strapdown_navigator(vv01):
+    s = copy.deepcopy(vv01)
+    s.integration = "tight"
+    names = _names(build_diagram(s))
+    assert "IntegratedNavigator" in names and "filter_status_log" in names
+    assert "StrapdownNavigator" not in names and "StrapdownImu" in names
+
+
 @pytest.mark.parametrize("navigation", sorted(NAVIGATION_SYSTEMS))
 def test_closed_loop_systems_are_named_as_in_the_design(vv01, navigation):
     s = copy.deepcopy(vv01)

@@ -23,8 +23,8 @@ from lvnav.simulation import run, summary
 
 ASCENT = ["simulation.end_time_s=350", "simulation.extend_past_injection=false"]
 ERROR_FREE = ["ins.errors_enabled=false", "ins.onboard_model=truth"]
-KEYS = {"event", "source", "t_s", "position_m", "velocity_m_s", "radius_m", "position_L_m",
-        "velocity_L_m_s"}
+KEYS = {"event", "source", "scheme", "t_s", "position_m", "velocity_m_s", "radius_m",
+        "position_L_m", "velocity_L_m_s"}
 
 
 def _nav_error(navigation: str, extra: list[str]) -> dict:
@@ -125,3 +125,19 @@ def test_with_the_default_grades_the_error_grows_monotonically_to_the_terminal_p
     terminal = summary(result)["navigation_error"]
     assert 100.0 < terminal["position_m"] < 1e5
     assert terminal["position_m"] > 20.0 * norm[0]
+
+
+@pytest.mark.slow
+def test_the_coupled_schemes_beat_the_ins_alone_by_far_at_the_terminal_point():
+    """The scenario's seed with the default grades and the 1 Hz receiver: the loose and tight
+    schemes' errors at the Z9 separation are metres where the SINS alone is kilometres (the
+    issue-6 bounds: tight below 10 m and 0.1 m/s, loose below 20 m and 0.2 m/s, each at least
+    50 times better than INS-only; here on one seed, the 50-seed medians are still to measure)."""
+    ins = _nav_error("sins", [])
+    for scheme, bound_m, bound_m_s in (("tight", 10.0, 0.1), ("loose", 20.0, 0.2)):
+        s = summary(run(load_scenario(REFERENCE, ["navigation=sins", f"integration={scheme}",
+                                                  *ASCENT])))
+        ne = s["navigation_error"]
+        assert ne["scheme"] == scheme
+        assert ne["position_m"] < bound_m and ne["velocity_m_s"] < bound_m_s
+        assert ne["position_m"] * 50.0 < ins["position_m"]

@@ -407,6 +407,7 @@ def test_an_override_may_name_a_list_element_as_errors_print_it():
     ("gps.antenna_boresight_B=[0, 0, 0]", "gps.antenna_boresight_B"),
     ("gps.ephemeris_file=no/such/file.21n", "gps.ephemeris_file"),
     ("navigation=ultra", "navigation"),
+    ("integration=ultra_tight", "integration"),
     ("ins.onboard_model=exact", "ins.onboard_model"),
     ("ins.platform.deadband_m_s=-1", "ins.platform.deadband_m_s"),
     ("ins.strapdown_gyro.markov_time_s=0", "ins.strapdown_gyro.markov_time_s"),
@@ -415,3 +416,11 @@ def test_bad_navigation_and_gps_values_name_their_field(override, field):
     with pytest.raises(ScenarioError) as e:
         load_scenario(REFERENCE, [override])
     assert e.value.field_path == field
+
+
+@pytest.mark.parametrize("overrides", [["integration=loose", "navigation=gsp"],
+                                       ["integration=tight", "gps.enabled=false"]])
+def test_an_integration_scheme_needs_the_sins_and_the_receiver(overrides):
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(REFERENCE, overrides)
+    assert e.value.field_path == "integration"
