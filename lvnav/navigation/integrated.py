@@ -55,6 +55,7 @@ from lvnav.navigation.strapdown import (
     _attitude_update,
     _translational_step,
     _velocity_increment_L,
+    samples_per_cycle,
 )
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 
@@ -243,11 +244,7 @@ class IntegratedStrapdownNavigator(LeafSystem):
             raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
         if not period_s > 0.0:
             raise ValueError(f"period_s must be > 0, got {period_s}")
-        ratio = covariance_period_s / period_s
-        n_cov = round(ratio)
-        if n_cov < 1 or abs(ratio - n_cov) > 1e-9 * ratio:
-            raise ValueError(f"covariance_period_s = {covariance_period_s} is not a whole "
-                             f"number of IMU periods {period_s}")
+        n_cov = samples_per_cycle(period_s, covariance_period_s, "covariance_period_s")
         self._scheme = scheme
         self._onboard = onboard
         self._frame = frame

@@ -66,7 +66,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from lvnav import messages as msg
 from lvnav.frames import quat_to_rotmat, w_IE_I
 from lvnav.navigation.onboard_model import OnboardModel
-from lvnav.navigation.strapdown import _translational_step
+from lvnav.navigation.strapdown import _translational_step, samples_per_cycle
 from lvnav.sensors.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 
 _G0 = STANDARD_GRAVITY_M_S2
@@ -217,15 +217,6 @@ _I_T_CYCLE = NAVIGATOR_STATE.index("t_cycle")
 _I_N_CYCLE = NAVIGATOR_STATE.index("n_cycle")
 
 
-def _samples_per_cycle(period_s: float, navigation_period_s: float) -> int:
-    ratio = navigation_period_s / period_s
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
-        raise ValueError(f"navigation_period_s = {navigation_period_s} is not a whole number of "
-                         f"platform periods {period_s}")
-    return int(n)
-
-
 class PlatformNavigator(LeafSystem):
     """The GSP navigation algorithm: the preprocessor and the navigation block, in L.
 
@@ -303,7 +294,7 @@ class PlatformNavigator(LeafSystem):
         super().__init__()
         if not period_s > 0.0:
             raise ValueError(f"period_s must be > 0, got {period_s}")
-        self._n_per_cycle = _samples_per_cycle(period_s, navigation_period_s)
+        self._n_per_cycle = samples_per_cycle(period_s, navigation_period_s)
         self._onboard = onboard
         self._grade = grade
         self._coeffs = _expected_coefficients(grade)

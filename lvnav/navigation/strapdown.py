@@ -261,12 +261,14 @@ _I_T_CYCLE = NAVIGATOR_STATE.index("t_cycle")
 _I_N_CYCLE = NAVIGATOR_STATE.index("n_cycle")
 
 
-def _samples_per_cycle(period_s: float, navigation_period_s: float) -> int:
-    ratio = navigation_period_s / period_s
+def samples_per_cycle(period_s: float, cycle_s: float, name: str = "navigation_period_s") -> int:
+    """Sensor samples per cycle of ``cycle_s`` (a navigation-equation step, a covariance step);
+    ValueError naming ``name`` unless cycle_s is a whole number of sample periods period_s."""
+    ratio = cycle_s / period_s
     n = round(ratio)
     if n < 1 or abs(ratio - n) > 1e-9 * ratio:
-        raise ValueError(f"navigation_period_s = {navigation_period_s} is not a whole number of "
-                         f"IMU periods {period_s}")
+        raise ValueError(f"{name} = {cycle_s} is not a whole number of sample periods "
+                         f"{period_s}")
     return int(n)
 
 
@@ -358,7 +360,7 @@ class StrapdownNavigator(LeafSystem):
         if not period_s > 0.0:
             raise ValueError(f"period_s must be > 0, got {period_s}")
         nav_period = period_s if navigation_period_s is None else navigation_period_s
-        self._n_per_cycle = _samples_per_cycle(period_s, nav_period)
+        self._n_per_cycle = samples_per_cycle(period_s, nav_period)
         self._onboard = onboard
         self._period_s = float(period_s)
         self._t0_s = float(t0_s)
