@@ -177,6 +177,26 @@ def quat_from_rotation_vector(phi):
     )
 
 
+_SMALL_ANGLE_SQ = 1e-8  # (1e-4 rad)^2: below it the float kernel uses the series
+
+
+def quat_from_rotation_vector_xyz(x, y, z):
+    """``quat_from_rotation_vector`` on floats, for the per-sample hot paths (DESIGN section 11).
+
+    (w, x, y, z) of the rotation vector (x, y, z), rad: cos(a/2) and sin(a/2)/a, by their
+    series below 1e-4 rad (truncation error below 1e-26).
+    """
+    a2 = x * x + y * y + z * z
+    if a2 < _SMALL_ANGLE_SQ:
+        w = 1.0 - a2 / 8.0 + a2 * a2 / 384.0
+        k = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0
+    else:
+        a = math.sqrt(a2)
+        w = math.cos(0.5 * a)
+        k = math.sin(0.5 * a) / a
+    return w, k * x, k * y, k * z
+
+
 def rotation_vector_from_quat(q):
     """Rotation vector (rad, (3,) or (n, 3)) of a unit quaternion, angle in [0, pi].
 

@@ -409,3 +409,13 @@ def test_launch_frame_conversions_round_trip_and_vectorize():
     p_E_minus = L.p_E_from_I(p_I[0] - v_I * dt, t[0] - dt)
     assert_allclose(L.v_E_from_I(p_I[0], v_I, t[0]), (p_E_plus - p_E_minus) / (2 * dt), atol=1e-6)
     assert_allclose(L.R_EI(0.0), frames.R_EI(L.S0_rad), atol=0.0)
+
+
+def test_float_rotation_vector_kernel_equals_the_array_form():
+    """Reference: quat_from_rotation_vector (exact cos/sin form); the float kernel of the hot
+    paths gives the same quaternion below and above its series threshold (1e-4 rad)."""
+    from lvnav.frames import quat_from_rotation_vector, quat_from_rotation_vector_xyz
+
+    for phi in ([1e-7, -2e-7, 3e-8], [3e-5, 5e-5, -4e-5], [0.3, -1.2, 2.0], [0.0, 0.0, 0.0]):
+        np.testing.assert_allclose(quat_from_rotation_vector_xyz(*phi),
+                                   quat_from_rotation_vector(np.array(phi)), rtol=0, atol=1e-16)

@@ -64,28 +64,15 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
-from lvnav.frames import quat_to_rotmat, w_IE_I
+from lvnav.frames import quat_from_rotation_vector_xyz, quat_to_rotmat, w_IE_I
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import _translational_step, samples_per_cycle
 from lvnav.sensors.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 
 _G0 = STANDARD_GRAVITY_M_S2
 _ZERO3 = (0.0, 0.0, 0.0)
-_SMALL_ANGLE_SQ = 1e-8  # (1e-4 rad)^2: below it the rotation-vector quaternion uses series
 
 # --- plain float kernels ------------------------------------------------------------------
-
-
-def _quat_of_rotation_vector(x, y, z):
-    a2 = x * x + y * y + z * z
-    if a2 < _SMALL_ANGLE_SQ:
-        w = 1.0 - a2 / 8.0 + a2 * a2 / 384.0
-        k = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0
-    else:
-        a = math.sqrt(a2)
-        w = math.cos(0.5 * a)
-        k = math.sin(0.5 * a) / a
-    return w, k * x, k * y, k * z
 
 
 def _quat_mul(p, q):
@@ -180,7 +167,7 @@ def platform_attitude_estimate(eps_hat) -> np.ndarray:
     R_LP_hat = quat_to_rotmat(Lambda) is the active rotation by eps_hat.
     """
     e = np.asarray(eps_hat, dtype=float)
-    return np.array(_quat_of_rotation_vector(float(e[0]), float(e[1]), float(e[2])))
+    return np.array(quat_from_rotation_vector_xyz(float(e[0]), float(e[1]), float(e[2])))
 
 
 # --- the system -----------------------------------------------------------------------------
@@ -413,7 +400,7 @@ class PlatformNavigator(LeafSystem):
         e = (e[0] + o0, e[1] + o1, e[2] + o2)
         so = get("sum_dOmega")
         so = (so[0] + o0, so[1] + o1, so[2] + o2)
-        lam = _quat_of_rotation_vector(*e)
+        lam = quat_from_rotation_vector_xyz(*e)
 
         # the navigation block: accumulate, and solve the equations once a cycle (deviation 5)
         W = get("dW_L")

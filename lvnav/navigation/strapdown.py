@@ -49,11 +49,15 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
-from lvnav.frames import pitch_yaw_roll_from_rotmat, quat_to_rotmat, w_IE_I
+from lvnav.frames import (
+    pitch_yaw_roll_from_rotmat,
+    quat_from_rotation_vector_xyz,
+    quat_to_rotmat,
+    w_IE_I,
+)
 from lvnav.navigation.onboard_model import OnboardModel
 
 _ZERO3 = (0.0, 0.0, 0.0)
-_SMALL_ANGLE_SQ = 1e-8  # (1e-4 rad)^2: below it the rotation-vector quaternion uses series
 
 # --- plain float kernels ------------------------------------------------------------------
 
@@ -79,16 +83,7 @@ def _attitude_update(q, dtheta, dtheta_prev):
     p0 = dtheta[0] + c[0] / 12.0
     p1 = dtheta[1] + c[1] / 12.0
     p2 = dtheta[2] + c[2] / 12.0
-    a2 = p0 * p0 + p1 * p1 + p2 * p2
-    if a2 < _SMALL_ANGLE_SQ:
-        # cos(a/2) and sin(a/2)/a by their series: truncation error below 1e-26.
-        w = 1.0 - a2 / 8.0 + a2 * a2 / 384.0
-        k = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0
-    else:
-        a = math.sqrt(a2)
-        w = math.cos(0.5 * a)
-        k = math.sin(0.5 * a) / a
-    x, y, z = k * p0, k * p1, k * p2
+    w, x, y, z = quat_from_rotation_vector_xyz(p0, p1, p2)
     q0, q1, q2, q3 = q
     r0 = q0 * w - q1 * x - q2 * y - q3 * z
     r1 = q0 * x + q1 * w + q2 * z - q3 * y

@@ -69,6 +69,7 @@ from lvnav.frames import (
     R_z,
     pitch_yaw_roll_from_rotmat,
     quat_from_rotation_vector,
+    quat_from_rotation_vector_xyz,
     quat_to_rotmat,
     rotmat_to_quat,
 )
@@ -84,7 +85,6 @@ N_NORMALS_PER_SAMPLE = 6
 """Standard normals one sample draws: accelerometer noise (3), gimbal-angle noise (3)."""
 
 _G0 = STANDARD_GRAVITY_M_S2
-_SMALL_ANGLE_SQ = 1e-8  # (1e-4 rad)^2: below it the rotation-vector quaternion uses series
 
 
 def _frozen(a) -> np.ndarray:
@@ -299,19 +299,6 @@ def platform_sample(errors: PlatformErrors, eps, dW_L, R_LB, dt_s: float, z):
 
 
 # --- plain float kernels (the system's hot path) ----------------------------------------------
-
-
-def _quat_of_rotation_vector(x, y, z):
-    """(w, x, y, z) of the rotation vector (x, y, z), floats; series below 1e-4 rad."""
-    a2 = x * x + y * y + z * z
-    if a2 < _SMALL_ANGLE_SQ:
-        w = 1.0 - a2 / 8.0 + a2 * a2 / 384.0
-        k = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0
-    else:
-        a = math.sqrt(a2)
-        w = math.cos(0.5 * a)
-        k = math.sin(0.5 * a) / a
-    return w, k * x, k * y, k * z
 
 
 def _rotate_inverse(q, v0, v1, v2):
@@ -551,7 +538,7 @@ class GyroStabilizedPlatform(LeafSystem):
         v0 = m[0] * d0 + m[1] * d1 + m[2] * d2
         v1 = m[3] * d0 + m[4] * d1 + m[5] * d2
         v2 = m[6] * d0 + m[7] * d1 + m[8] * d2
-        p0, p1, p2 = _rotate_inverse(_quat_of_rotation_vector(e0, e1, e2), v0, v1, v2)
+        p0, p1, p2 = _rotate_inverse(quat_from_rotation_vector_xyz(e0, e1, e2), v0, v1, v2)
         # the drift over the sample, driven by the true specific force in P (deviation 3)
         inv = 1.0 / (dt * _G0)
         a0, a1, a2 = p0 * inv, p1 * inv, p2 * inv
@@ -582,7 +569,7 @@ class GyroStabilizedPlatform(LeafSystem):
         if abs(n2) < db:
             n2 = 0.0
         # the gimbal angles at the sample's end: q_PB = conj(q_{P0 P}) q_{P0 I} q_IB
-        qe0, qe1, qe2, qe3 = _quat_of_rotation_vector(e0, e1, e2)
+        qe0, qe1, qe2, qe3 = quat_from_rotation_vector_xyz(e0, e1, e2)
         q_PI = _quat_mul(qe0, -qe1, -qe2, -qe3, *self._q_P0I)
         pitch, yaw, roll = _pitch_yaw_roll_of_quat(*_quat_mul(*q_PI, *q_IB))
         gb = self._gimbal_bias
