@@ -36,7 +36,7 @@ from lvnav.control.programme import stage1_programme, trajectory_programme
 from lvnav.control.steering import TerminalTarget
 from lvnav.control.tvc import ActuatorLimits, TvcActuator
 from lvnav.control.vehicle_model import NominalVehicle
-from lvnav.earth import A_M, OMEGA_E_RAD_S, gmst_rad, utc_to_gps_week_seconds
+from lvnav.earth import A_M, G0_M_S2, OMEGA_E_RAD_S, gmst_rad, utc_to_gps_week_seconds
 from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to_quat
 from lvnav.navigation.alignment import (
     Alignment,
@@ -255,7 +255,7 @@ def alignment_sigmas_L(accel: AccelerometerGrade, gyro: GyroGrade, latitude_deg:
     about X_L and Z_L from the accelerometer bias (b / g) and the azimuth about Y_L from the
     east gyro bias (b / (omega_E cos lat)), the closed forms of lvnav.navigation.alignment,
     doubled to cover the misalignments, the noise and the small-angle limit of the filter."""
-    level = accel.bias_si / 9.80665
+    level = accel.bias_si / G0_M_S2
     azimuth = gyro.bias_si / (OMEGA_E_RAD_S * math.cos(math.radians(latitude_deg)))
     floor = 1e-5  # an error-free grade still starts with some attitude uncertainty
     return [2.0 * max(level, floor), 2.0 * max(azimuth, floor), 2.0 * max(level, floor)]
