@@ -110,8 +110,24 @@ def atmospheric_corrections(obs, p_E, ionosphere=True, troposphere=True):
     return iono, tropo
 
 
-def predicted_measurements(obs, x, iono_m=0.0, tropo_m=0.0):
-    """Predicted pseudoranges and rates at state x (module docstring), and their Jacobians.
+def atmospheric_rates(obs, p_E, v_E, ionosphere=True, troposphere=True, dt_s=1.0):
+    """The rates (m/s, each (n,)) of the modelled delays of ``atmospheric_corrections`` for a
+    receiver at p_E moving at v_E (m/s, in E): the central difference over dt_s along the
+    motion. The satellites' motion and the model's change with the time of day are neglected
+    (the delays change through the receiver's height and the elevations: a climbing launcher
+    leaves the troposphere at up to a metre per second of slant delay on a low satellite).
+    The pseudorange rate of the frequency loop sees -d(iono)/dt + d(tropo)/dt."""
+    p = np.asarray(p_E, dtype=float)
+    d = 0.5 * dt_s * np.asarray(v_E, dtype=float)
+    i1, t1 = atmospheric_corrections(obs, p - d, ionosphere, troposphere)
+    i2, t2 = atmospheric_corrections(obs, p + d, ionosphere, troposphere)
+    return (i2 - i1) / dt_s, (t2 - t1) / dt_s
+
+
+def predicted_measurements(obs, x, iono_m=0.0, tropo_m=0.0, iono_rate_m_s=0.0,
+                           tropo_rate_m_s=0.0):
+    """Predicted pseudoranges and rates at state x (module docstring), and their Jacobians;
+    the modelled delays' rates (``atmospheric_rates``) enter the rates as -Idot + Tdot.
 
     Returns:
         (P_hat (n,) m, Pdot_hat (n,) m/s, H_P (n, 8), H_Pdot (n, 8), u_E (n, 3)).
@@ -124,7 +140,8 @@ def predicted_measurements(obs, x, iono_m=0.0, tropo_m=0.0):
     P_hat = g.rho + x[_B] - C * sat_clock + iono_m + tropo_m
     w = OMEGA_DOT_E
     V_r = v + np.array([-w * p[1], w * p[0], 0.0])
-    Pdot_hat = g.k * np.einsum("ij,ij->i", g.u, g.V_s - V_r) + x[_D] - C * sat_drift
+    Pdot_hat = (g.k * np.einsum("ij,ij->i", g.u, g.V_s - V_r) + x[_D] - C * sat_drift
+                - iono_rate_m_s + tropo_rate_m_s)
     n = len(obs)
     H_P = np.zeros((n, N_STATES))
     H_P[:, _P] = -g.u
@@ -235,10 +252,16 @@ def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor
     P_hat, Pdot_hat, H_P, H_D, _ = predicted_measurements(obs, x, iono, tropo)
     cols_d = [3, 4, 5, _D]
     A_d = H_D[:, cols_d] * w_d[:, None]
-    # Pdot_hat is linear in (v, d): solve for them from the prediction at the current ones
-    dv, *_ = np.linalg.lstsq(A_d, (rate - Pdot_hat) * w_d, rcond=None)
-    x[cols_d] += dv
-    P_hat, Pdot_hat, _, _, _ = predicted_measurements(obs, x, iono, tropo)
+    # Pdot_hat is linear in (v, d): solve for them from the prediction at the current ones;
+    # then again with the modelled delays' rates, which need the velocity
+    d_iono = d_tropo = 0.0
+    for _ in range(2):
+        _, Pdot_hat, _, _, _ = predicted_measurements(obs, x, iono, tropo, d_iono, d_tropo)
+        dv, *_ = np.linalg.lstsq(A_d, (rate - Pdot_hat) * w_d, rcond=None)
+        x[cols_d] += dv
+        d_iono, d_tropo = atmospheric_rates(obs, x[_P], x[_V], correct_ionosphere,
+                                            correct_troposphere)
+    P_hat, Pdot_hat, _, _, _ = predicted_measurements(obs, x, iono, tropo, d_iono, d_tropo)
     cov = np.zeros((N_STATES, N_STATES))
     try:
         A = H_P[:, cols_p] * w_p[:, None]
@@ -306,7 +329,9 @@ def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, gate_sig
     if n == 0:
         return x, P, 0
     iono, tropo = atmospheric_corrections(obs, x[_P], correct_ionosphere, correct_troposphere)
-    P_hat, Pdot_hat, H_P, H_D, _ = predicted_measurements(obs, x, iono, tropo)
+    d_iono, d_tropo = atmospheric_rates(obs, x[_P], x[_V], correct_ionosphere,
+                                        correct_troposphere)
+    P_hat, Pdot_hat, H_P, H_D, _ = predicted_measurements(obs, x, iono, tropo, d_iono, d_tropo)
     s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s)
     y = np.concatenate([np.asarray(obs.pseudorange_m) - P_hat,
                         np.asarray(obs.pseudorange_rate_m_s) - Pdot_hat])
@@ -557,6 +582,7 @@ __all__ = [
     "GpsPvtFilter",
     "PvtResult",
     "atmospheric_corrections",
+    "atmospheric_rates",
     "geometry_dops",
     "kf_predict",
     "kf_update",
