@@ -38,7 +38,6 @@ from lvnav.frames import (
 from lvnav.navigation import ekf
 from lvnav.navigation.integrated import (
     FILTER_STATUS,
-    INTEGRATED_STATE,
     IntegratedStrapdownNavigator,
 )
 from lvnav.navigation.onboard_model import OnboardModel
@@ -254,7 +253,7 @@ def test_each_epoch_is_consumed_once(truth, loose_run):
     assert (st[FILTER_STATUS.index("n_measurements_used")]
             + st[FILTER_STATUS.index("n_rejected_total")]) == n_expected
     s = nav.state_vector(ctx)
-    assert s[INTEGRATED_STATE.index("n_skipped")] == 0
+    assert s[nav.state_layout.index("n_skipped")] == 0
     nav2, ctx2, _ = _run(truth, "loose", t_end=20.0, late=True, free=False)
     st2 = nav2.GetOutputPort("filter_status").Eval(ctx2)
     assert st2[FILTER_STATUS.index("n_epochs")] == math.floor(st2[0] - H + 1e-9) + 1
@@ -371,4 +370,12 @@ def test_constructor_checks():
         IntegratedStrapdownNavigator(ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0, q0, 0.0,
                                      covariance_period_s=0.015)
     tight = IntegratedStrapdownNavigator(ONBOARD, FRAME, "tight", ACCEL, GYRO, p0, v0, q0, 0.0)
-    assert tight.n_states == 17
+    assert tight.n_states == 17 + 1 + 12  # clock, k_I, one range bias per channel
+    bare = IntegratedStrapdownNavigator(ONBOARD, FRAME, "tight", ACCEL, GYRO, p0, v0, q0, 0.0,
+                                        range_bias_channels=0, iono_scale_sigma=0.0)
+    assert bare.n_states == 17
+    loose = IntegratedStrapdownNavigator(ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0, q0, 0.0)
+    assert loose.n_states == 15 + 3  # the fix's position-error states
+    uncoupled = IntegratedStrapdownNavigator(ONBOARD, FRAME, "uncoupled", ACCEL, GYRO, p0, v0,
+                                             q0, 0.0)
+    assert uncoupled.n_states == 15

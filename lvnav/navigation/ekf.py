@@ -128,6 +128,11 @@ class ProcessNoise:
         clock_bias_psd: PSD of the white frequency noise w_f of c dt_r, m^2 / s (c^2 h0 / 2).
         clock_drift_psd: PSD of the random-walk frequency noise of c ddt_r, m^2 / s^3
             (c^2 2 pi^2 h_-2).
+        accel_gain_sigma: the accelerometers' scale-factor and misalignment errors, which the
+            state does not carry, as one relative 1-sigma (sqrt(sf^2 + 2 mis^2)): they add
+            (accel_gain_sigma |f|)^2 accel_gain_time_s to the PSD of dv, a constant error
+            of that size over accel_gain_time_s (the GPS period: the time it goes unseen).
+        accel_gain_time_s: see accel_gain_sigma, s.
     """
 
     accel_white: float
@@ -138,6 +143,8 @@ class ProcessNoise:
     gyro_bias_time_s: float = math.inf
     clock_bias_psd: float = 0.0
     clock_drift_psd: float = 0.0
+    accel_gain_sigma: float = 0.0
+    accel_gain_time_s: float = 1.0
 
     @classmethod
     def from_grades(cls, accel: AccelerometerGrade, gyro: GyroGrade,
@@ -173,9 +180,10 @@ class ProcessNoise:
                                  gyro.white_noise_only)
         markov = bias_model == "gauss_markov"
         sb, sd = (0.0, 0.0) if clock is None else cls.clock_psd(*clock)
+        gain = math.hypot(accel.scale_factor_si, math.sqrt(2.0) * accel.misalignment_si)
         return cls(va, vg, qa, qg,
                    accel.markov_time_s if markov and qa > 0.0 else math.inf,
-                   gyro.markov_time_s if markov and qg > 0.0 else math.inf, sb, sd)
+                   gyro.markov_time_s if markov and qg > 0.0 else math.inf, sb, sd, gain)
 
     @classmethod
     def from_platform_grade(cls, grade: PlatformGrade, drift_rate_psd: float = 0.0,
@@ -261,6 +269,17 @@ def _noise_psd(noise: ProcessNoise, n_states: int) -> np.ndarray:
         q[CLOCK] = noise.clock_bias_psd
         q[CLOCK_DRIFT] = noise.clock_drift_psd
     q.setflags(write=False)
+    return q
+
+
+def _psd_at(noise: ProcessNoise, n_states: int, f_L) -> np.ndarray:
+    """Qc's diagonal with the specific-force-dependent term of ``accel_gain_sigma``."""
+    q = _noise_psd(noise, n_states)
+    if noise.accel_gain_sigma == 0.0:
+        return q
+    f2 = float(f_L[0]) ** 2 + float(f_L[1]) ** 2 + float(f_L[2]) ** 2
+    q = q.copy()
+    q[DV] += noise.accel_gain_sigma**2 * f2 * noise.accel_gain_time_s
     return q
 
 
@@ -428,12 +447,54 @@ def propagate(x, P, f_L, R_LB, r_L, dt_s: float, noise: ProcessNoise, platform: 
     """
     n = P.shape[0]
     F = error_dynamics(f_L, R_LB, r_L, noise, n, platform)
-    Phi, Q = discretize(F, _noise_psd(noise, n), dt_s, order)
+    Phi, Q = discretize(F, _psd_at(noise, n, f_L), dt_s, order)
     P = Phi.dot(P).dot(Phi.T)
     P += Q
     P += P.T
     P *= 0.5
     return Phi.dot(x), P
+
+
+def gauss_markov_step(dt_s: float, time_s, sigma):
+    """(decay (k,), Q diagonal (k,)) of k first-order Gauss-Markov states over dt_s.
+
+    decay = exp(-dt / T), Q = sigma^2 (1 - decay^2): the exact discretization of a process of
+    stationary 1-sigma ``sigma`` and correlation time T; T = inf is a random constant (decay 1,
+    Q 0).
+    """
+    T = np.asarray(time_s, dtype=float)
+    a = np.exp(-dt_s / T)
+    return a, np.asarray(sigma, dtype=float) ** 2 * (1.0 - a * a)
+
+
+def propagate_augmented(x, P, n_core: int, decay, q_aug, f_L, R_LB, r_L, dt_s: float,
+                        noise: ProcessNoise, platform: bool = False):
+    """The time update of a state made of the core error state (the first ``n_core``: 15, or
+    17 with the clock) and k measurement-error states that evolve alone (first-order
+    Gauss-Markov, :func:`gauss_markov_step`: x_a = decay x_a + w, Q_a = diag(q_aug)).
+
+    The core goes through :func:`error_dynamics` and :func:`discretize`; with the block-diagonal
+    transition diag(Phi, decay) the blocks are P_cc = Phi P_cc Phi^T + Q, P_ca = Phi P_ca
+    diag(decay), P_aa = diag(decay) P_aa diag(decay) + diag(q_aug).
+
+    Returns:
+        (x, P) at the step's end, P symmetrized.
+    """
+    x = np.asarray(x, dtype=float)
+    P = np.asarray(P, dtype=float)
+    c = n_core
+    F = error_dynamics(f_L, R_LB, r_L, noise, c, platform)
+    Phi, Q = discretize(F, _psd_at(noise, c, f_L), dt_s)
+    a = np.asarray(decay, dtype=float)
+    out = np.empty_like(P)
+    out[:c, :c] = Phi.dot(P[:c, :c]).dot(Phi.T) + Q
+    out[:c, c:] = Phi.dot(P[:c, c:]) * a
+    out[c:, :c] = out[:c, c:].T
+    out[c:, c:] = P[c:, c:] * np.outer(a, a)
+    out[c:, c:].ravel()[::a.size + 1] += q_aug
+    out += out.T
+    out *= 0.5
+    return np.concatenate([Phi.dot(x[:c]), a * x[c:]]), out
 
 
 def propagate_bias_estimates(b_a, b_g, dt_s: float, noise: ProcessNoise):
@@ -510,7 +571,8 @@ def joseph_update(x, P, y, H, R) -> tuple[np.ndarray, np.ndarray]:
     return x + K @ y, P
 
 
-def update_loose(x, P, p_L, v_L, z_pv_L, R, gate_probability: float = 0.9999) -> UpdateResult:
+def update_loose(x, P, p_L, v_L, z_pv_L, R, gate_probability: float = 0.9999,
+                 fix_bias_index: int | None = None) -> UpdateResult:
     """The loose update: a GPS position and velocity in L against the INS's.
 
     The antenna is at the INS's reference point (no lever arm). h = (p_L + dp, v_L + dv),
@@ -520,15 +582,19 @@ def update_loose(x, P, p_L, v_L, z_pv_L, R, gate_probability: float = 0.9999) ->
         x, P: error state and covariance (15 or 17 states).
         p_L, v_L: the INS position (m) and inertial velocity (m/s) in L at the fix's time.
         z_pv_L: the GPS fix (6,): position m and inertial velocity m/s in L (:func:`gps_fix_L`).
-        R: its covariance (6, 6).
+        R: its covariance (6, 6): the fix's white error.
         gate_probability: the gate's chi-square probability.
+        fix_bias_index: None, or the index of three whole states b_L (m, in L) that model the
+            fix's time-correlated position error: z_p = p_true + b_L + n (H gains I3 there).
     """
     n = P.shape[0]
     H = np.zeros((6, n))
     H[:, :6] = np.eye(6)
-    y = np.asarray(z_pv_L, dtype=float) - np.concatenate([p_L, v_L]) - x[:6]
+    if fix_bias_index is not None:
+        H[:3, fix_bias_index:fix_bias_index + 3] = _I3
+    y = np.asarray(z_pv_L, dtype=float) - np.concatenate([p_L, v_L]) - H @ x
     R = np.asarray(R, dtype=float)
-    S = P[:6, :6] + R
+    S = H @ P @ H.T + R
     nis = float(y @ np.linalg.solve(S, y))
     gate = chi2_threshold(gate_probability, 6)
     rejected = not nis <= gate  # a NaN fix is rejected too
@@ -628,7 +694,8 @@ def tight_jacobian(u_L, n_states: int = N_TIGHT, rates: bool = True) -> np.ndarr
 def update_tight(x, P, frame: LaunchFrame, t_s: float, p_L, v_L, pseudorange_m,
                  pseudorange_rate_m_s, sat_p_E, sat_v_E, sat_clock_s, sat_clock_drift,
                  sigma_pseudorange_m, sigma_rate_m_s=None,
-                 gate_probability: float = 0.9999, range_corrections_m=None) -> UpdateResult:
+                 gate_probability: float = 0.9999, range_corrections_m=None,
+                 rate_corrections_m_s=None, H_extra=None) -> UpdateResult:
     """The tight update: pseudoranges (and pseudorange rates) of any number of satellites.
 
     Measurements are ordered [rho_1 .. rho_k, rho_dot_1 .. rho_dot_k]. Each is gated as a
@@ -647,16 +714,24 @@ def update_tight(x, P, frame: LaunchFrame, t_s: float, p_L, v_L, pseudorange_m,
         gate_probability: the gate's chi-square probability.
         range_corrections_m: None or (k,) m: modelled atmospheric delays added to the
             predicted pseudoranges (:func:`predict_pseudoranges`).
+        rate_corrections_m_s: None or (k,) m/s: their modelled rates (the FLL sees
+            -d(iono)/dt + d(tropo)/dt), added to the predicted rates.
+        H_extra: None, or (m, n - 17) the columns of the measurement-error states that follow
+            the clock (whole states, like the clock: y = z - h - H x).
     """
     n = P.shape[0]
-    if n != N_TIGHT:
+    if n < N_TIGHT:
         raise ValueError(f"the tight update needs the clock states (17), got {n} states")
     rho, rho_dot, u_L = predict_pseudoranges(frame, t_s, p_L, v_L, sat_p_E, sat_v_E,
                                              sat_clock_s, sat_clock_drift,
                                              range_corrections_m=range_corrections_m)
     k = rho.size
     rates = pseudorange_rate_m_s is not None
+    if rates and rate_corrections_m_s is not None:
+        rho_dot = rho_dot + np.asarray(rate_corrections_m_s, dtype=float)
     H = tight_jacobian(u_L, n, rates)
+    if H_extra is not None:
+        H[:, N_TIGHT:] = H_extra
     z = np.asarray(pseudorange_m, dtype=float).reshape(k) - rho
     var = np.broadcast_to(np.asarray(sigma_pseudorange_m, dtype=float) ** 2, (k,))
     if rates:

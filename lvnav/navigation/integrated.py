@@ -40,6 +40,8 @@ Schemes (``scheme``):
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -49,7 +51,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from lvnav import messages as msg
 from lvnav.frames import LaunchFrame, quat_to_rotmat
 from lvnav.navigation import ekf
-from lvnav.navigation.gps_pvt import atmospheric_corrections
+from lvnav.navigation.gps_pvt import atmospheric_corrections, atmospheric_rates
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import (
     _attitude_update,
@@ -62,11 +64,12 @@ from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 SCHEMES = ("uncoupled", "loose", "loose_aggressive", "tight")
 """The integration schemes of :class:`IntegratedStrapdownNavigator`."""
 
-_NMAX = ekf.N_TIGHT
 
-INTEGRATED_STATE = msg.VectorLayout(
-    "IntegratedNavigatorState",
-    [
+@functools.lru_cache(maxsize=8)
+def integrated_state_layout(n_states: int, n_slots: int = 0) -> msg.VectorLayout:
+    """The discrete state of :class:`IntegratedStrapdownNavigator` with an n_states filter and
+    n_slots range-bias channels (one vector)."""
+    return msg.VectorLayout("IntegratedNavigatorState", [
         ("t", 1, "s"),  # time of the last consumed IMU sample (the start time before any)
         ("samples", 1, "1"),  # IMU samples consumed
         ("p_L", 3, "m"),  # the (corrected) INS position, at t
@@ -80,8 +83,8 @@ INTEGRATED_STATE = msg.VectorLayout(
         ("v_prev_L", 3, "m/s"),
         ("b_a_B", 3, "m/s^2"),  # accelerometer bias estimate fed back so far
         ("b_g_B", 3, "rad/s"),  # gyro bias estimate fed back so far
-        ("x", _NMAX, "SI"),  # error state (ekf ordering); 15 used unless tight
-        ("P", _NMAX * _NMAX, "SI"),  # its covariance, 17 x 17 row-major (top-left n x n used)
+        ("x", n_states, "SI"),  # error state (ekf ordering, then the measurement-error states)
+        ("P", n_states * n_states, "SI"),  # its covariance, row-major
         ("t_cov", 1, "s"),  # start of the current covariance step
         ("n_cov", 1, "1"),  # samples accumulated in it
         ("dW_cov_L", 3, "m/s"),  # sum of the compensated dv_L over the step
@@ -99,9 +102,15 @@ INTEGRATED_STATE = msg.VectorLayout(
         ("p_fix_L", 3, "m"),  # the extrapolated fix, at t_cov
         ("v_fix_L", 3, "m/s"),
         ("R_fix", 36, "SI"),  # the fix's covariance (6 x 6, row-major)
-    ],
-)
-"""Discrete state of :class:`IntegratedStrapdownNavigator` (one vector)."""
+        ("nis_sum", 1, "1"),  # sum of the NIS of the accepted measurements (block, per update)
+        ("nis_dof", 1, "1"),  # and of their degrees of freedom
+        ("slot_prn", n_slots, "1"),  # PRN of each range-bias channel (0: free), tight
+    ])
+
+
+INTEGRATED_STATE = integrated_state_layout(ekf.N_TIGHT)
+"""The layout of the tight scheme without measurement-error states, for reference; each
+navigator's own is :attr:`IntegratedStrapdownNavigator.state_layout`."""
 
 FILTER_STATUS = msg.VectorLayout(
     "IntegratedFilterStatus",
@@ -116,17 +125,17 @@ FILTER_STATUS = msg.VectorLayout(
         ("n_pseudo", 1, "1"),  # extrapolated-fix updates (loose_aggressive)
         ("clock_m", 1, "m"),  # receiver clock bias times c (tight; nan otherwise)
         ("clock_drift_m_s", 1, "m/s"),  # its rate times c
+        ("nis_sum", 1, "1"),  # sum of the NIS of the accepted measurements so far
+        ("nis_dof", 1, "1"),  # their degrees of freedom: nis_sum / nis_dof ~ 1 if consistent
     ],
 )
 """The filter's status for logs: the ``filter_status`` port of
 :class:`IntegratedStrapdownNavigator`."""
 
-_S = dict(INTEGRATED_STATE.slices)
-_I = {name: s.start for name, s in _S.items() if s.stop - s.start == 1}
 
-
-def _sym_from_flat(a, n):
-    return np.array(a, dtype=float).reshape(_NMAX, _NMAX)[:n, :n]
+def _slices(layout):
+    S = dict(layout.slices)
+    return S, {name: s.start for name, s in S.items() if s.stop - s.start == 1}
 
 
 class IntegratedStrapdownNavigator(LeafSystem):
@@ -205,10 +214,13 @@ class IntegratedStrapdownNavigator(LeafSystem):
                  gate_probability: float = 0.9999, covariance_period_s: float = 0.1,
                  bias_model: str = "random_constant", clock_allan=ekf.TCXO_ALLAN,
                  clock0=None, sigma_clock0_m: float = 3.0e4, sigma_clock_drift0_m_s: float = 30.0,
-                 ure_sigma_m: float = 1.0, rate_sigma_floor_m_s: float = 0.02,
+                 ure_sigma_m: float = 0.5, rate_sigma_floor_m_s: float = 0.02,
                  correct_atmosphere: bool = True, loose_r_factor: float = 1.0,
                  aggressive_r_factor: float | None = None,
-                 default_fix_sigmas=(10.0, 0.5)):
+                 default_fix_sigmas=(10.0, 0.5), range_bias_channels: int = 12,
+                 sis_sigma_m: float = 1.0, sis_time_s: float = math.inf,
+                 iono_scale_sigma: float = 0.5, fix_bias_sigma_m: float = 3.0,
+                 fix_bias_time_s: float = 1800.0):
         """
         Args:
             onboard: the onboard model (gravity g(X) of the mechanization).
@@ -220,7 +232,8 @@ class IntegratedStrapdownNavigator(LeafSystem):
             p0_L, v0_L, q0_LB: the INS solution at t0_s (m, m/s in L; attitude B to L).
             t0_s: the start time, s from lift-off (the IMU's first latch).
             period_s, offset_s: the IMU's sample period and first instant (default t0_s), s.
-            gps_period_s: the GPS epoch period, s (the default aggressive factor).
+            gps_period_s: the GPS epoch period, s (the default aggressive factor, and the time
+                the accelerometers' unmodelled gain errors go unseen: ``ProcessNoise``).
             sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad: initial 1-sigma of the position (m),
                 velocity (m/s) and attitude (rad) errors, per axis; ignored with P0.
             P0: an initial covariance (15, 15) or, for "tight", (17, 17) (a 15 x 15 one is
@@ -238,6 +251,18 @@ class IntegratedStrapdownNavigator(LeafSystem):
             aggressive_r_factor: R of an extrapolated fix = factor times the fix's covariance;
                 default the number of covariance steps per GPS period.
             default_fix_sigmas: (m, m/s) per axis, for a fix that carries no covariance.
+            range_bias_channels: tight: the range-bias states, one per receiver channel (0:
+                none; the signal-in-space error is then white in R).
+            sis_sigma_m, sis_time_s: tight: the 1-sigma (m) and correlation time (s, inf: a
+                random constant) of each satellite's signal-in-space range error.
+            iono_scale_sigma: tight: the 1-sigma of k_I, the broadcast ionosphere model's
+                relative error (0: no k_I state).
+            fix_bias_sigma_m, fix_bias_time_s: loose schemes: the 1-sigma (m, per axis) and
+                correlation time (s) of the fix's position-error states (0 m: none). The
+                defaults: the receiver's position error from its uncorrected signal-in-space
+                and ionospheric errors (about 1 m and half the broadcast ionosphere's metres
+                of range, times a PDOP near 2), which persist for the satellites' ephemeris
+                age (hours) and change as satellites come and go (tens of minutes).
         """
         super().__init__()
         if scheme not in SCHEMES:
@@ -251,9 +276,32 @@ class IntegratedStrapdownNavigator(LeafSystem):
         self._period_s = float(period_s)
         self._n_cov = int(n_cov)
         self._tight = scheme == "tight"
-        self._n = ekf.N_TIGHT if self._tight else ekf.N_INS
-        self._noise = ekf.ProcessNoise.from_grades(
-            accel, gyro, bias_model, clock=clock_allan if self._tight else None)
+        self._n_core = ekf.N_TIGHT if self._tight else ekf.N_INS
+        aug_T, aug_sigma = [], []
+        self._iono = self._fix_bias = None
+        self._slots = 0
+        if self._tight:
+            if iono_scale_sigma > 0.0:
+                self._iono = self._n_core
+                aug_T.append(math.inf)
+                aug_sigma.append(iono_scale_sigma)
+            self._slots = int(range_bias_channels)
+            aug_T += [sis_time_s] * self._slots
+            aug_sigma += [sis_sigma_m] * self._slots
+        elif scheme != "uncoupled" and fix_bias_sigma_m > 0.0:
+            self._fix_bias = self._n_core
+            aug_T += [fix_bias_time_s] * 3
+            aug_sigma += [fix_bias_sigma_m] * 3
+        self._aug_T = np.array(aug_T, dtype=float)
+        self._aug_sigma = np.array(aug_sigma, dtype=float)
+        self._bias0 = self._n_core + (0 if self._iono is None else 1)  # first range bias
+        self._sis_white = 0.0 if self._slots else float(sis_sigma_m)
+        self._n = self._n_core + self._aug_T.size
+        self._layout = integrated_state_layout(self._n, self._slots)
+        self._S, self._I = _slices(self._layout)
+        self._noise = dataclasses.replace(ekf.ProcessNoise.from_grades(
+            accel, gyro, bias_model, clock=clock_allan if self._tight else None),
+            accel_gain_time_s=float(gps_period_s))
         self._gate = float(gate_probability)
         self._ure = float(ure_sigma_m)
         self._rate_floor = float(rate_sigma_floor_m_s)
@@ -265,42 +313,47 @@ class IntegratedStrapdownNavigator(LeafSystem):
         self._R_default = np.diag([sp**2] * 3 + [sv**2] * 3)
         offset = float(t0_s) if offset_s is None else float(offset_s)
 
-        n = self._n
+        n, nc = self._n, self._n_core
         if P0 is None:
             sb_a, sb_g = ekf.bias_sigmas(accel, gyro)
             P = ekf.initial_covariance(sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad, sb_a, sb_g)
         else:
             P = np.array(P0, dtype=float)
-        if P.shape == (ekf.N_INS, ekf.N_INS) and n == ekf.N_TIGHT:
-            P17 = np.zeros((n, n))
+        if P.shape == (ekf.N_INS, ekf.N_INS) and nc == ekf.N_TIGHT:
+            P17 = np.zeros((nc, nc))
             P17[:15, :15] = P
             P17[15, 15] = sigma_clock0_m**2
             P17[16, 16] = sigma_clock_drift0_m_s**2
             P = P17
+        if P.shape == (nc, nc) and n > nc:
+            Pa = np.zeros((n, n))
+            Pa[:nc, :nc] = P
+            Pa[nc:, nc:] = np.diag(self._aug_sigma**2)
+            P = Pa
         if P.shape != (n, n):
-            raise ValueError(f"P0 must be ({n}, {n}) for scheme {scheme!r}, got {P.shape}")
-        Pfull = np.zeros((_NMAX, _NMAX))
-        Pfull[:n, :n] = 0.5 * (P + P.T)
+            raise ValueError(f"P0 must be ({nc}, {nc}) or ({n}, {n}) for scheme {scheme!r}, "
+                             f"got {P.shape}")
+        Pfull = 0.5 * (P + P.T)
 
         q0 = np.asarray(q0_LB, dtype=float)
         q0 = q0 / np.linalg.norm(q0)
-        s0 = INTEGRATED_STATE.zeros()
-        s0[_I["t"]] = t0_s
-        s0[_S["p_L"]] = p0_L
-        s0[_S["v_L"]] = v0_L
-        s0[_S["q_LB"]] = q0
-        s0[_I["t_prev"]] = t0_s
-        s0[_S["p_prev_L"]] = p0_L
-        s0[_S["v_prev_L"]] = v0_L
-        s0[_S["P"]] = Pfull.ravel()
-        s0[_I["t_cov"]] = t0_s
-        s0[_S["q_cov_LB"]] = q0
-        s0[_I["t_gps"]] = -math.inf
-        s0[_I["nis_last"]] = math.nan
+        s0 = self._layout.zeros()
+        s0[self._I["t"]] = t0_s
+        s0[self._S["p_L"]] = p0_L
+        s0[self._S["v_L"]] = v0_L
+        s0[self._S["q_LB"]] = q0
+        s0[self._I["t_prev"]] = t0_s
+        s0[self._S["p_prev_L"]] = p0_L
+        s0[self._S["v_prev_L"]] = v0_L
+        s0[self._S["P"]] = Pfull.ravel()
+        s0[self._I["t_cov"]] = t0_s
+        s0[self._S["q_cov_LB"]] = q0
+        s0[self._I["t_gps"]] = -math.inf
+        s0[self._I["nis_last"]] = math.nan
         if self._tight and clock0 is not None:
-            s0[_S["x"].start + ekf.CLOCK] = clock0[0]
-            s0[_S["x"].start + ekf.CLOCK_DRIFT] = clock0[1]
-            s0[_I["clock_init"]] = 1.0
+            s0[self._S["x"].start + ekf.CLOCK] = clock0[0]
+            s0[self._S["x"].start + ekf.CLOCK_DRIFT] = clock0[1]
+            s0[self._I["clock_init"]] = 1.0
         self._s0 = s0
 
         self._imu = self.DeclareVectorInputPort("imu_measurement", msg.IMU_INCREMENTS.size)
@@ -329,33 +382,38 @@ class IntegratedStrapdownNavigator(LeafSystem):
         return self._n
 
     @property
+    def state_layout(self) -> msg.VectorLayout:
+        """The layout of this navigator's discrete state (its filter's size and channels)."""
+        return self._layout
+
+    @property
     def samples_per_covariance_step(self) -> int:
         return self._n_cov
 
     def initial_state(self) -> np.ndarray:
-        """The discrete state at t0_s (layout ``INTEGRATED_STATE``), a copy."""
+        """The discrete state at t0_s (layout :attr:`state_layout`), a copy."""
         return self._s0.copy()
 
     def state_vector(self, context) -> np.ndarray:
-        """This system's discrete state in ``context`` (layout ``INTEGRATED_STATE``), a copy."""
+        """This system's discrete state in ``context`` (layout :attr:`state_layout`), a copy."""
         return np.array(context.get_discrete_state(self._state).get_value())
 
     def covariance(self, context) -> np.ndarray:
         """The filter's covariance (n, n) in ``context``, a copy."""
         s = context.get_discrete_state(self._state).get_value()
-        return _sym_from_flat(s[_S["P"]], self._n).copy()
+        return np.array(s[self._S["P"]]).reshape(self._n, self._n)
 
     def bias_estimates(self, context) -> tuple[np.ndarray, np.ndarray]:
         """(b_a m/s^2, b_g rad/s) in B: the estimates fed back to the INS so far."""
         s = context.get_discrete_state(self._state).get_value()
-        return np.array(s[_S["b_a_B"]]), np.array(s[_S["b_g_B"]])
+        return np.array(s[self._S["b_a_B"]]), np.array(s[self._S["b_g_B"]])
 
     # -- the update ------------------------------------------------------------------------
 
     def _update(self, context, discrete_state):
         s = np.array(context.get_discrete_state(self._state).get_value())
         t = context.get_time()
-        t_last = float(s[_I["t"]])
+        t_last = float(s[self._I["t"]])
         if t <= t_last:
             return EventStatus.DidNothing()  # the zero-length sample at the start instant
         h = t - t_last
@@ -364,41 +422,41 @@ class IntegratedStrapdownNavigator(LeafSystem):
             dv = (float(u[0]), float(u[1]), float(u[2]))
             dth = (float(u[3]), float(u[4]), float(u[5]))
         else:
-            ba = s[_S["b_a_B"]]
-            bg = s[_S["b_g_B"]]
+            ba = s[self._S["b_a_B"]]
+            bg = s[self._S["b_g_B"]]
             dv = (float(u[0] - ba[0] * h), float(u[1] - ba[1] * h), float(u[2] - ba[2] * h))
             dth = (float(u[3] - bg[0] * h), float(u[4] - bg[1] * h), float(u[5] - bg[2] * h))
-        q = tuple(s[_S["q_LB"]].tolist())
-        dv_prev = tuple(s[_S["dv_prev_B"]].tolist())
-        dth_prev = tuple(s[_S["dtheta_prev_B"]].tolist())
-        p_old = tuple(s[_S["p_L"]].tolist())
-        v_old = tuple(s[_S["v_L"]].tolist())
+        q = tuple(s[self._S["q_LB"]].tolist())
+        dv_prev = tuple(s[self._S["dv_prev_B"]].tolist())
+        dth_prev = tuple(s[self._S["dtheta_prev_B"]].tolist())
+        p_old = tuple(s[self._S["p_L"]].tolist())
+        v_old = tuple(s[self._S["v_L"]].tolist())
         dW = _velocity_increment_L(q, dv, dth, dv_prev, dth_prev)
         q_new = _attitude_update(q, dth, dth_prev)
         hh = 0.5 * h
         p, v, _ = _translational_step(p_old, v_old, dW, (dW[0] * hh, dW[1] * hh, dW[2] * hh),
                                       h, t_last, self._onboard)
         # covariance-step accumulators
-        W = s[_S["dW_cov_L"]]
-        Sg = s[_S["dS_cov_L"]]
+        W = s[self._S["dW_cov_L"]]
+        Sg = s[self._S["dS_cov_L"]]
         for i in range(3):
             Sg[i] += (W[i] + 0.5 * dW[i]) * h
             W[i] += dW[i]
-        s[_I["n_cov"]] += 1.0
-        s[_I["t"]] = t
-        s[_I["samples"]] += 1.0
-        s[_S["p_L"]] = p
-        s[_S["v_L"]] = v
-        s[_S["q_LB"]] = q_new
-        s[_S["w_IB_B"]] = (dth[0] / h, dth[1] / h, dth[2] / h)
-        s[_S["dv_prev_B"]] = dv
-        s[_S["dtheta_prev_B"]] = dth
-        s[_I["t_prev"]] = t_last
-        s[_S["p_prev_L"]] = p_old
-        s[_S["v_prev_L"]] = v_old
+        s[self._I["n_cov"]] += 1.0
+        s[self._I["t"]] = t
+        s[self._I["samples"]] += 1.0
+        s[self._S["p_L"]] = p
+        s[self._S["v_L"]] = v
+        s[self._S["q_LB"]] = q_new
+        s[self._S["w_IB_B"]] = (dth[0] / h, dth[1] / h, dth[2] / h)
+        s[self._S["dv_prev_B"]] = dv
+        s[self._S["dtheta_prev_B"]] = dth
+        s[self._I["t_prev"]] = t_last
+        s[self._S["p_prev_L"]] = p_old
+        s[self._S["v_prev_L"]] = v_old
 
         epoch = self._new_epoch(context, s, t, t_last, h)
-        if s[_I["n_cov"]] >= self._n_cov or (epoch is not None and s[_I["n_cov"]] > 0):
+        if s[self._I["n_cov"]] >= self._n_cov or (epoch is not None and s[self._I["n_cov"]] > 0):
             self._covariance_step(s, t, pseudo=epoch is None)
         if epoch is not None:
             self._measurement_update(s, t, *epoch)
@@ -412,92 +470,93 @@ class IntegratedStrapdownNavigator(LeafSystem):
             return None
         m = port.Eval(context)
         t_m = m.t_s
-        if not t_m > s[_I["t_gps"]]:  # also rejects nan (no epoch yet)
+        if not t_m > s[self._I["t_gps"]]:  # also rejects nan (no epoch yet)
             return None
         if not self._tight and not m.valid:
             return None  # an invalid solution is not an epoch to use; wait for a valid one
-        s[_I["t_gps"]] = t_m
+        s[self._I["t_gps"]] = t_m
         tol = 0.5 * h
         if abs(t_m - t) <= tol:
             return m, False
         if abs(t_m - t_last) <= tol:
             return m, True
-        s[_I["n_skipped"]] += 1.0
+        s[self._I["n_skipped"]] += 1.0
         return None
 
     def _covariance_step(self, s, t, pseudo: bool):
         n = self._n
-        t_cov = float(s[_I["t_cov"]])
+        t_cov = float(s[self._I["t_cov"]])
         dt = t - t_cov
-        W = s[_S["dW_cov_L"]].copy()
-        Sg = s[_S["dS_cov_L"]].copy()
-        q0 = s[_S["q_cov_LB"]]
-        q1 = s[_S["q_LB"]]
+        W = s[self._S["dW_cov_L"]].copy()
+        Sg = s[self._S["dS_cov_L"]].copy()
+        q0 = s[self._S["q_cov_LB"]]
+        q1 = s[self._S["q_LB"]]
         qm = q0 + q1 if float(q0 @ q1) >= 0.0 else q1 - q0
         R_mid = quat_to_rotmat(qm / np.linalg.norm(qm))
-        xs, Ps = _S["x"], _S["P"]
+        xs, Ps = self._S["x"], self._S["P"]
         x = s[xs][:n].copy()
-        P = _sym_from_flat(s[Ps], n)
-        r_L = ekf.geocentric_L(self._frame, s[_S["p_L"]])
-        x, P = ekf.propagate(x, P, W / dt, R_mid, r_L, dt, self._noise)
+        P = s[Ps].reshape(n, n)
+        r_L = ekf.geocentric_L(self._frame, s[self._S["p_L"]])
+        if n > self._n_core:
+            decay, q_aug = ekf.gauss_markov_step(dt, self._aug_T, self._aug_sigma)
+            x, P = ekf.propagate_augmented(x, P, self._n_core, decay, q_aug, W / dt, R_mid, r_L,
+                                           dt, self._noise)
+        else:
+            x, P = ekf.propagate(x, P, W / dt, R_mid, r_L, dt, self._noise)
         if (self._noise.accel_bias_time_s < math.inf
                 or self._noise.gyro_bias_time_s < math.inf):
-            b_a, b_g = ekf.propagate_bias_estimates(s[_S["b_a_B"]], s[_S["b_g_B"]], dt,
+            b_a, b_g = ekf.propagate_bias_estimates(s[self._S["b_a_B"]], s[self._S["b_g_B"]], dt,
                                                     self._noise)
-            s[_S["b_a_B"]] = b_a
-            s[_S["b_g_B"]] = b_g
+            s[self._S["b_a_B"]] = b_a
+            s[self._S["b_g_B"]] = b_g
         self._store_filter(s, x, P)
-        if self._scheme == "loose_aggressive" and s[_I["fix_valid"]] > 0.5:
-            pf, vf, _ = _translational_step(tuple(s[_S["p_fix_L"]].tolist()),
-                                            tuple(s[_S["v_fix_L"]].tolist()),
+        if self._scheme == "loose_aggressive" and s[self._I["fix_valid"]] > 0.5:
+            pf, vf, _ = _translational_step(tuple(s[self._S["p_fix_L"]].tolist()),
+                                            tuple(s[self._S["v_fix_L"]].tolist()),
                                             tuple(W.tolist()), tuple(Sg.tolist()), dt, t_cov,
                                             self._onboard)
-            s[_S["p_fix_L"]] = pf
-            s[_S["v_fix_L"]] = vf
+            s[self._S["p_fix_L"]] = pf
+            s[self._S["v_fix_L"]] = vf
             if pseudo:
-                R = s[_S["R_fix"]].reshape(6, 6) * self._r_aggr
-                res = ekf.update_loose(x, P, s[_S["p_L"]], s[_S["v_L"]], np.concatenate(
-                    [pf, vf]), R, self._gate)
+                R = s[self._S["R_fix"]].reshape(6, 6) * self._r_aggr
+                res = ekf.update_loose(x, P, s[self._S["p_L"]], s[self._S["v_L"]],
+                                       np.concatenate([pf, vf]), R, self._gate, self._fix_bias)
                 if not res.rejected[0]:
-                    s[_I["n_pseudo"]] += 1.0
+                    s[self._I["n_pseudo"]] += 1.0
                 self._store_filter(s, res.x, res.P)
                 self._feedback(s)
-        s[_I["t_cov"]] = t
-        s[_I["n_cov"]] = 0.0
-        s[_S["dW_cov_L"]] = 0.0
-        s[_S["dS_cov_L"]] = 0.0
-        s[_S["q_cov_LB"]] = q1
+        s[self._I["t_cov"]] = t
+        s[self._I["n_cov"]] = 0.0
+        s[self._S["dW_cov_L"]] = 0.0
+        s[self._S["dS_cov_L"]] = 0.0
+        s[self._S["q_cov_LB"]] = q1
 
     def _store_filter(self, s, x, P):
         n = self._n
-        xs = _S["x"]
+        xs = self._S["x"]
         s[xs.start:xs.start + n] = x
-        Pf = s[_S["P"]].reshape(_NMAX, _NMAX)
-        Pf[:n, :n] = P
-        s[_S["P"]] = Pf.ravel()
+        s[self._S["P"]] = np.asarray(P).ravel()
 
     def _feedback(self, s):
-        n = self._n
-        x = s[_S["x"]][:n]
-        p, v, q, b_a, b_g, x = ekf.feedback(x, s[_S["p_L"]], s[_S["v_L"]], s[_S["q_LB"]],
-                                            s[_S["b_a_B"]], s[_S["b_g_B"]])
-        s[_S["p_L"]] = p
-        s[_S["v_L"]] = v
-        s[_S["q_LB"]] = q
-        s[_S["b_a_B"]] = b_a
-        s[_S["b_g_B"]] = b_g
-        xs = _S["x"]
-        s[xs.start:xs.start + n] = x
+        S = self._S
+        p, v, q, b_a, b_g, x = ekf.feedback(s[S["x"]], s[S["p_L"]], s[S["v_L"]], s[S["q_LB"]],
+                                            s[S["b_a_B"]], s[S["b_g_B"]])
+        s[self._S["p_L"]] = p
+        s[self._S["v_L"]] = v
+        s[self._S["q_LB"]] = q
+        s[self._S["b_a_B"]] = b_a
+        s[self._S["b_g_B"]] = b_g
+        s[S["x"]] = x
 
     def _measurement_update(self, s, t, m, late: bool):
         n = self._n
-        x = s[_S["x"]][:n].copy()
-        P = _sym_from_flat(s[_S["P"]], n).copy()
-        p_now = s[_S["p_L"]].copy()
-        v_now = s[_S["v_L"]].copy()
-        p_ref = s[_S["p_prev_L"]].copy() if late else p_now
-        v_ref = s[_S["v_prev_L"]].copy() if late else v_now
-        s[_I["n_epochs"]] += 1.0
+        x = s[self._S["x"]][:n].copy()
+        P = s[self._S["P"]].reshape(n, n).copy()
+        p_now = s[self._S["p_L"]].copy()
+        v_now = s[self._S["v_L"]].copy()
+        p_ref = s[self._S["p_prev_L"]].copy() if late else p_now
+        v_ref = s[self._S["v_prev_L"]].copy() if late else v_now
+        s[self._I["n_epochs"]] += 1.0
         if self._tight:
             self._tight_update(s, m, x, P, p_ref, v_ref)
             return
@@ -506,27 +565,28 @@ class IntegratedStrapdownNavigator(LeafSystem):
         R = R * self._r_loose
         if self._scheme == "uncoupled":
             y = z - np.concatenate([p_ref, v_ref])
-            s[_I["nis_last"]] = float(y @ np.linalg.solve(P[:6, :6] + R, y))
+            s[self._I["nis_last"]] = float(y @ np.linalg.solve(P[:6, :6] + R, y))
             # carry a late fix forward by the INS's own increment over the sample
             pz = m.p_L + (p_now - p_ref)
             vz = m.v_L + (v_now - v_ref)
             p, v, P = ekf.reset_uncoupled(pz, vz, P, R)
-            s[_S["p_L"]] = p
-            s[_S["v_L"]] = v
+            s[self._S["p_L"]] = p
+            s[self._S["v_L"]] = v
             x[:6] = 0.0
             self._store_filter(s, x, P)
-            s[_I["n_used"]] += 1.0
+            s[self._I["n_used"]] += 1.0
             return
-        res = ekf.update_loose(x, P, p_ref, v_ref, z, R, self._gate)
-        s[_I["nis_last"]] = float(res.nis[0])
-        s[_I["n_used"]] += res.n_accepted
-        s[_I["n_rejected"]] += res.n_rejected
+        res = ekf.update_loose(x, P, p_ref, v_ref, z, R, self._gate, self._fix_bias)
+        s[self._I["nis_last"]] = float(res.nis[0])
+        self._add_nis(s, res)
+        s[self._I["n_used"]] += res.n_accepted
+        s[self._I["n_rejected"]] += res.n_rejected
         self._store_filter(s, res.x, res.P)
         if self._scheme == "loose_aggressive" and not res.rejected[0]:
-            s[_I["fix_valid"]] = 1.0  # a gated-out fix is not extrapolated either
-            s[_S["p_fix_L"]] = m.p_L + (p_now - p_ref)
-            s[_S["v_fix_L"]] = m.v_L + (v_now - v_ref)
-            s[_S["R_fix"]] = R.ravel()
+            s[self._I["fix_valid"]] = 1.0  # a gated-out fix is not extrapolated either
+            s[self._S["p_fix_L"]] = m.p_L + (p_now - p_ref)
+            s[self._S["v_fix_L"]] = m.v_L + (v_now - v_ref)
+            s[self._S["R_fix"]] = R.ravel()
         self._feedback(s)
 
     def _tight_update(self, s, obs, x, P, p_ref, v_ref):
@@ -535,58 +595,122 @@ class IntegratedStrapdownNavigator(LeafSystem):
             return
         frame = self._frame
         sats = (obs.sat_p_E, obs.sat_v_E, obs.sat_clock_s, obs.sat_clock_drift)
-        corr = None
+        corr = corr_rate = None
+        iono = iono_rate = np.zeros(k)
         if self._atmosphere:
-            p_E = frame.p_E_from_I(frame.p_I_from_L(p_ref), obs.t_s)
+            p_I = frame.p_I_from_L(p_ref)
+            p_E = frame.p_E_from_I(p_I, obs.t_s)
+            v_E = frame.v_E_from_I(p_I, frame.v_I_from_L(v_ref), obs.t_s)
             iono, tropo = atmospheric_corrections(obs, p_E)
+            iono_rate, tropo_rate = atmospheric_rates(obs, p_E, v_E)
             corr = iono + tropo
+            corr_rate = tropo_rate - iono_rate
         rho = np.asarray(obs.pseudorange_m, dtype=float)
         rate = np.asarray(obs.pseudorange_rate_m_s, dtype=float)
-        if s[_I["clock_init"]] < 0.5:
+        if s[self._I["clock_init"]] < 0.5:
             rc = rho if corr is None else rho - corr
             c, d = ekf.clock_from_pseudoranges(frame, obs.t_s, p_ref, v_ref, rc, rate, *sats)
             x[ekf.CLOCK], x[ekf.CLOCK_DRIFT] = c, d
             # the median residual's error is the INS error along the lines of sight plus noise
-            P[15:, :] = 0.0
-            P[:, 15:] = 0.0
+            P[15:17, :] = 0.0
+            P[:, 15:17] = 0.0
             P[ekf.CLOCK, ekf.CLOCK] = float(np.trace(P[:3, :3])) + 25.0 + self._ure**2
             P[ekf.CLOCK_DRIFT, ekf.CLOCK_DRIFT] = float(np.trace(P[3:6, 3:6])) + 1.0
-            s[_I["clock_init"]] = 1.0
-        s_p = np.sqrt(np.asarray(obs.sigma_pseudorange_m, dtype=float) ** 2 + self._ure**2)
+            s[self._I["clock_init"]] = 1.0
+        # the measurement-error states' columns: k_I (the modelled delay, and minus its rate
+        # on the rates), then each satellite's range bias (ranges only)
+        H_extra = np.zeros((2 * k, self._n - ekf.N_TIGHT))
+        if self._iono is not None:
+            H_extra[:k, 0] = iono
+            H_extra[k:, 0] = -iono_rate
+        channel = self._assign_channels(s, obs.prn, x, P)
+        have = channel >= 0
+        H_extra[np.flatnonzero(have), self._bias0 - ekf.N_TIGHT + channel[have]] = 1.0
+        var_p = (np.asarray(obs.sigma_pseudorange_m, dtype=float) ** 2 + self._ure**2
+                 + np.where(have, 0.0, self._sis_white**2))
         s_d = np.sqrt(np.asarray(obs.sigma_rate_m_s, dtype=float) ** 2 + self._rate_floor**2)
-        res = ekf.update_tight(x, P, frame, obs.t_s, p_ref, v_ref, rho, rate, *sats, s_p, s_d,
-                               self._gate, corr)
-        s[_I["nis_last"]] = float(np.mean(res.nis))
-        s[_I["n_used"]] += res.n_accepted
-        s[_I["n_rejected"]] += res.n_rejected
+        res = ekf.update_tight(x, P, frame, obs.t_s, p_ref, v_ref, rho, rate, *sats,
+                               np.sqrt(var_p), s_d, self._gate, corr, corr_rate, H_extra)
+        s[self._I["nis_last"]] = float(np.mean(res.nis))
+        self._add_nis(s, res)
+        s[self._I["n_used"]] += res.n_accepted
+        s[self._I["n_rejected"]] += res.n_rejected
         self._store_filter(s, res.x, res.P)
         self._feedback(s)
+
+    def _add_nis(self, s, res):
+        """Accumulate the block NIS y^T S^-1 y of the accepted measurements of one update."""
+        keep = ~res.rejected if res.rejected.size == res.innovation.size else (
+            np.repeat(~res.rejected, res.innovation.size // res.rejected.size))
+        if not np.any(keep):
+            return
+        y = res.innovation[keep]
+        S = res.S[np.ix_(keep, keep)]
+        s[self._I["nis_sum"]] += float(y @ np.linalg.solve(S, y))
+        s[self._I["nis_dof"]] += float(y.size)
+
+    def _assign_channels(self, s, prns, x, P):
+        """The range-bias channel of each satellite (-1: none), in place in s, x and P.
+
+        A satellite keeps its channel while it is tracked; a new one takes a channel whose
+        satellite is no longer tracked (the first free), whose state restarts from zero with
+        its prior variance and no correlation (a new satellite's error is independent).
+        """
+        prns = np.asarray(prns, dtype=int)
+        channel = np.full(prns.size, -1)
+        if self._slots == 0:
+            return channel
+        sl = self._S["slot_prn"]
+        slot_prn = s[sl].astype(int)
+        tracked = set(prns.tolist())
+        for i, prn in enumerate(prns):
+            hit = np.flatnonzero(slot_prn == prn)
+            if hit.size:
+                channel[i] = hit[0]
+        for i in np.flatnonzero(channel < 0):
+            free = [j for j in range(self._slots)
+                    if slot_prn[j] not in tracked or slot_prn[j] == 0]
+            if not free:
+                break
+            j = free[0]
+            slot_prn[j] = prns[i]
+            channel[i] = j
+            idx = self._bias0 + j
+            x[idx] = 0.0
+            P[idx, :] = 0.0
+            P[:, idx] = 0.0
+            P[idx, idx] = self._aug_sigma[idx - self._n_core] ** 2
+        s[sl] = slot_prn
+        return channel
 
     # -- outputs ---------------------------------------------------------------------------
 
     def _calc_nav(self, context, output):
         s = context.get_discrete_state(self._state).get_value()
-        P = s[_S["P"]].reshape(_NMAX, _NMAX)[:6, :6]
+        S = self._S
+        P = s[S["P"]].reshape(self._n, self._n)[:6, :6]
         output.set_value(msg.NavSolution.make(
-            s[_I["t"]], s[_S["p_L"]], s[_S["v_L"]], s[_S["q_LB"]], s[_S["w_IB_B"]],
+            s[self._I["t"]], s[S["p_L"]], s[S["v_L"]], s[S["q_LB"]], s[S["w_IB_B"]],
             source=self._scheme, covariance=P))
 
     def _calc_status(self, context, output):
         s = context.get_discrete_state(self._state).get_value()
-        Pf = s[_S["P"]]
-        d = np.sqrt(np.maximum(Pf[:6 * (_NMAX + 1):_NMAX + 1], 0.0))
-        xs = _S["x"].start
+        Pf = s[self._S["P"]]
+        d = np.sqrt(np.maximum(Pf[:6 * (self._n + 1):self._n + 1], 0.0))
+        xs = self._S["x"].start
         clock = ((s[xs + ekf.CLOCK], s[xs + ekf.CLOCK_DRIFT])
-                 if self._tight and s[_I["clock_init"]] > 0.5 else (math.nan, math.nan))
+                 if self._tight and s[self._I["clock_init"]] > 0.5 else (math.nan, math.nan))
         out = np.empty(FILTER_STATUS.size)
-        out[0] = s[_I["t"]]
-        out[1] = s[_I["n_used"]]
-        out[2] = s[_I["n_rejected"]]
-        out[3] = s[_I["nis_last"]]
+        out[0] = s[self._I["t"]]
+        out[1] = s[self._I["n_used"]]
+        out[2] = s[self._I["n_rejected"]]
+        out[3] = s[self._I["nis_last"]]
         out[4:10] = d
-        out[10] = s[_I["n_epochs"]]
-        out[11] = s[_I["n_pseudo"]]
+        out[10] = s[self._I["n_epochs"]]
+        out[11] = s[self._I["n_pseudo"]]
         out[12:14] = clock
+        out[14] = s[self._I["nis_sum"]]
+        out[15] = s[self._I["nis_dof"]]
         output.SetFromVector(out)
 
 
