@@ -242,9 +242,16 @@ NAVIGATION_ERROR = VectorLayout(
         ("dv_L", 3, "m/s"),  # navigated minus true inertial velocity, in L
         ("radius", 1, "m"),  # navigated minus true geocentric distance (error along the radius)
         ("valid", 1, "1"),  # 1 once a solution has been compared
+        ("nees_p", 1, "1"),  # dp^T P_pp^-1 dp with the solution's own covariance (nan: none)
+        ("nees_v", 1, "1"),  # the same for the velocity
+        ("sigma_p_L", 3, "m"),  # the solution's 1-sigma per axis in L (nan: no covariance)
+        ("sigma_v_L", 3, "m/s"),
     ],
 )
-"""The navigation error at one instant: the `NavigationErrorMonitor` `navigation_error` port."""
+"""The navigation error at one instant: the `NavigationErrorMonitor` `navigation_error` port.
+The normalized estimation errors squared (NEES) are chi-square with 3 degrees of freedom for a
+consistent estimator (Bar-Shalom, Li and Kirubarajan, "Estimation with Applications to Tracking
+and Navigation", section 5.4)."""
 
 # -- GPS ----------------------------------------------------------------------------------------
 

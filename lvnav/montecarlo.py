@@ -218,6 +218,10 @@ DEFAULT_FIELDS: dict[str, Field] = {
     "navigation_velocity_error_m_s": lambda s: s["navigation_error"]["velocity_m_s"],
     "navigation_radius_error_m": lambda s: s["navigation_error"]["radius_m"],
     "navigation_radius_error_abs_m": lambda s: abs(s["navigation_error"]["radius_m"]),
+    # an integration scheme's consistency: its time-averaged NEES (3 dof) and mean NIS per dof
+    "navigation_nees_position": lambda s: s["navigation_error"]["nees_position_mean"],
+    "navigation_nees_velocity": lambda s: s["navigation_error"]["nees_velocity_mean"],
+    "navigation_nis_per_dof": lambda s: s["navigation_error"]["nis_mean"],
 }
 
 
@@ -330,6 +334,7 @@ def campaign_summary(result: CampaignResult, fields: dict[str, Field] | None = N
     """What ``campaign.json`` holds."""
     fields = DEFAULT_FIELDS if fields is None else fields
     every = result.results + result.failures
+    stats = aggregate(result.results, fields)
     return {
         "scenario": scenario_name,
         "reducer": reducer,
@@ -341,8 +346,31 @@ def campaign_summary(result: CampaignResult, fields: dict[str, Field] | None = N
         "failed_seeds": result.failed,
         "missing_seeds": result.missing,
         "run_wall_time_s": statistics(r["wall_time_s"] for r in every),
-        "statistics": aggregate(result.results, fields),
+        "statistics": stats,
+        "consistency": consistency(stats),
     }
+
+
+def consistency(stats: dict) -> dict | None:
+    """The campaign's NEES test: the mean over the runs of each run's time-averaged NEES of
+    position and velocity against the two-sided 95 % chi-square bounds of a mean of n runs of
+    3 dof (:func:`lvnav.analysis.navigation_error.nees_bounds`), and the mean NIS per dof.
+    None when no run has a NEES."""
+    from lvnav.analysis.navigation_error import nees_bounds
+
+    out = {}
+    for key, name in (("position", "navigation_nees_position"),
+                      ("velocity", "navigation_nees_velocity")):
+        st = stats.get(name)
+        if not st or not st["n"]:
+            continue
+        lo, hi = nees_bounds(3, st["n"])
+        out[key] = {"anees": st["mean"], "runs": st["n"], "bounds_95": [lo, hi],
+                    "inside": bool(lo <= st["mean"] <= hi)}
+    st = stats.get("navigation_nis_per_dof")
+    if st and st["n"]:
+        out["nis_per_dof_mean"] = st["mean"]
+    return out or None
 
 
 # ---------------------------------------------------------------------------------------------

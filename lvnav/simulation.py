@@ -202,6 +202,16 @@ def navigation_error_summary(result: RunResult) -> dict | None:
         out["velocity_sigma_L_m_s"] = [float(x) for x in sv]
         out["rejected_measurements"] = int(fs[before][-1, FS.index("n_rejected_total")]
                                            if before.any() else 0)
+        if before.any() and fs[before][-1, FS.index("nis_dof")] > 0:
+            last = fs[before][-1]
+            out["nis_mean"] = float(last[FS.index("nis_sum")] / last[FS.index("nis_dof")])
+            out["nis_dof"] = int(last[FS.index("nis_dof")])
+    rows = result.navigation_error
+    flight = rows[(rows[:, ne.index("t")] >= 0.0) & (rows[:, ne.index("t")] <= t_sep)]
+    for key, col in (("nees_position_mean", "nees_p"), ("nees_velocity_mean", "nees_v")):
+        v = flight[:, ne.index(col)]
+        if np.isfinite(v).any():
+            out[key] = float(np.nanmean(v))
     return out
 
 

@@ -100,7 +100,39 @@ class NavigationErrorMonitor(LeafSystem):
         e[_NE.dv_L] = dv
         e[_NE.index("radius")] = radius
         e[_NE.index("valid")] = 1.0
+        e[_NE.index("nees_p")], e[_NE.index("nees_v")] = math.nan, math.nan
+        e[_NE.sigma_p_L] = math.nan
+        e[_NE.sigma_v_L] = math.nan
+        if nav.covariance is not None:
+            C = np.asarray(nav.covariance, dtype=float)
+            e[_NE.index("nees_p")], e[_NE.index("nees_v")] = nees(dp, dv, C)
+            d = np.sqrt(np.maximum(np.diag(C), 0.0))
+            e[_NE.sigma_p_L] = d[:3]
+            e[_NE.sigma_v_L] = d[3:]
         discrete_state.get_mutable_vector(self._error).SetFromVector(e)
+
+
+def nees(dp_L, dv_L, covariance) -> tuple[float, float]:
+    """(NEES of position, NEES of velocity): e^T P^-1 e of each 3-vector error with its block
+    of the 6x6 covariance of (p_L, v_L); nan where the block is singular."""
+    out = []
+    for e, blk in ((dp_L, slice(0, 3)), (dv_L, slice(3, 6))):
+        try:
+            out.append(float(e @ np.linalg.solve(covariance[blk, blk], e)))
+        except np.linalg.LinAlgError:
+            out.append(math.nan)
+    return out[0], out[1]
+
+
+def nees_bounds(dof: int, n_runs: int, probability: float = 0.95) -> tuple[float, float]:
+    """The two-sided ``probability`` bounds of the NEES averaged over n_runs independent runs
+    of a consistent filter: chi2(n_runs dof) quantiles divided by n_runs (Bar-Shalom et al.,
+    section 5.4.2). The same bounds serve a time-averaged NEES taken as the mean over runs."""
+    from scipy.stats import chi2
+
+    a = 0.5 * (1.0 - probability)
+    n = n_runs * dof
+    return float(chi2.ppf(a, n) / n_runs), float(chi2.ppf(1.0 - a, n) / n_runs)
 
 
 def error_at(t_s: np.ndarray, errors: np.ndarray, t_event_s: float) -> dict | None:
