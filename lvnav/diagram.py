@@ -56,6 +56,7 @@ from lvnav.sensors.gps import nominal_constellation, read_almanac, read_navigati
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas
 from lvnav.sensors.gps.receiver_model import OCXO, TCXO, ReceiverParameters
 from lvnav.sensors.gps.visibility import VisibilityParameters
+from lvnav.sensors.gps_faults import GpsFaultInjector
 from lvnav.sensors.gps_constellation import GpsConstellation
 from lvnav.sensors.gps_receiver import GpsReceiver
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
@@ -417,12 +418,19 @@ def add_gps(builder: DiagramBuilder, scenario: Scenario, plant,
     builder.Connect(plant.GetOutputPort("truth_state"), receiver.GetInputPort("truth_state"))
     builder.Connect(constellation.GetOutputPort("satellites"),
                     receiver.GetInputPort("satellites"))
-    builder.Connect(receiver.GetOutputPort("observables"), navigator.GetInputPort("observables"))
+    systems = {"GpsConstellation": constellation, "GpsReceiver": receiver,
+               "GpsNavigator": navigator, "GpsSolutionInL": in_L, "GpsErrorMonitor": monitor}
+    observables = receiver.GetOutputPort("observables")
+    if g.faults:  # scripted faults between the receiver and every user of its epochs
+        faults = builder.AddNamedSystem("GpsFaultInjector", GpsFaultInjector(g.faults))
+        builder.Connect(observables, faults.GetInputPort("observables"))
+        observables = faults.GetOutputPort("observables")
+        systems["GpsFaultInjector"] = faults
+    builder.Connect(observables, navigator.GetInputPort("observables"))
     builder.Connect(navigator.GetOutputPort("gps_solution"), in_L.GetInputPort("gps_solution"))
     builder.Connect(plant.GetOutputPort("truth_state"), monitor.GetInputPort("truth_state"))
     builder.Connect(in_L.GetOutputPort("nav_solution"), monitor.GetInputPort("nav_solution"))
-    return {"GpsConstellation": constellation, "GpsReceiver": receiver,
-            "GpsNavigator": navigator, "GpsSolutionInL": in_L, "GpsErrorMonitor": monitor}
+    return systems
 
 
 def add_closed_loop(builder: DiagramBuilder, scenario: Scenario, plant,
@@ -514,7 +522,8 @@ def build_diagram(scenario: Scenario) -> BuiltDiagram:
         systems.update(add_gps(builder, scenario, plant, frame))
         if "IntegratedNavigator" in systems:  # the GPS side of the integration scheme
             nav = systems["IntegratedNavigator"]
-            builder.Connect(systems["GpsReceiver"].GetOutputPort("observables"),
+            source = systems.get("GpsFaultInjector", systems["GpsReceiver"])
+            builder.Connect(source.GetOutputPort("observables"),
                             nav.GetInputPort("gps_observables"))
             builder.Connect(systems["GpsSolutionInL"].GetOutputPort("nav_solution"),
                             nav.GetInputPort("gps_solution"))

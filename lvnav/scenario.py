@@ -28,6 +28,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from lvnav import clock
+from lvnav.sensors.gps_faults import GpsFault
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 
 
@@ -281,6 +282,9 @@ class GpsConfig:
     elevation_mask_max_height_m: float = 10.0e3  # ... below this height
     grazing_height_m: float = 100.0e3  # lines of sight pass above this height (atmosphere)
     solution: str = "kf"  # the receiver's own solution: "kf" (its filter) or "ls" (per epoch)
+    # scripted faults on the receiver's epochs (degraded-sky tests): each {kind: outage |
+    # satellite_limit | pseudorange_step, start_s, end_s, max_satellites, prn, step_m}
+    faults: list[GpsFault] = field(default_factory=list)
 
 
 @dataclass
@@ -806,6 +810,11 @@ def _validate_gps(c: _Checker, g: GpsConfig) -> None:
     c.non_negative("gps.elevation_mask_max_height_m", g.elevation_mask_max_height_m)
     c.non_negative("gps.grazing_height_m", g.grazing_height_m)
     c.one_of("gps.solution", g.solution, ("kf", "ls"))
+    for i, fault in enumerate(g.faults):
+        try:
+            GpsFault.from_mapping(dataclasses.asdict(fault))
+        except ValueError as e:
+            c.fail(f"gps.faults[{i}]", str(e))
 
 
 def _validate_grade(c: _Checker, path: str, grade) -> None:
