@@ -201,7 +201,9 @@ def test_filter_converges_on_a_constant_velocity_track(constellation):
 
 def test_filter_uses_fewer_than_four_satellites(constellation):
     """Reference: the Kalman update needs no minimum number of measurements: with three
-    satellites after initialization it still updates (and least squares cannot)."""
+    satellites after initialization it still updates (and least squares cannot); but it
+    reports no fix below four (a receiver's dead reckoning, which a loosely coupled INS must
+    not take as a measurement)."""
     v = np.array([10.0, 0.0, 0.0])
     _, _, epochs = _constant_velocity(constellation, 3, v)
     kf = GpsPvtFilter(correct_ionosphere=False, correct_troposphere=False)
@@ -216,7 +218,7 @@ def test_filter_uses_fewer_than_four_satellites(constellation):
     predicted = np.trace(kf.P)
     assert kf.update(few) == 3
     sol = kf.solution(few)
-    assert sol.valid and sol.n_satellites == 3 and math.isnan(sol.pdop)
+    assert not sol.valid and sol.n_satellites == 3 and math.isnan(sol.pdop)
     assert np.trace(kf.P) < predicted
 
 

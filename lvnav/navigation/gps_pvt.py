@@ -362,7 +362,10 @@ class GpsPvtFilter:
     centrifugal terms of E are all "unknown" acceleration to it), and the two-state clock of
     the receiver's oscillator (its Allan parameters). Measurements: the epoch's pseudoranges
     and rates (``kf_update``). Initialization: the least-squares PVT of the first epoch with at
-    least four satellites, with its covariance.
+    least four satellites, with its covariance. The filter keeps running on fewer satellites
+    (its prediction, and the lines of sight it still has), but reports a *fix* (``valid``) only
+    at an epoch that used four or more: below that a receiver reports dead reckoning, which a
+    loosely coupled INS must not take as a measurement.
     """
 
     def __init__(self, acceleration_psd_m2_s3: float = 100.0, clock_h0: float = TCXO.h0,
@@ -446,7 +449,8 @@ class GpsPvtFilter:
         seconds = 0.0 if observables is None else observables.gps_seconds
         return msg.GpsSolution.make(self.t_s, week, seconds, self.x[_P], self.x[_V],
                                     self.x[_B] / C, self.x[_D] / C, self.P, self.dops,
-                                    self.n_used, valid=self.initialized, source="gps_kf")
+                                    self.n_used, valid=self.initialized and self.n_used >= 4,
+                                    source="gps_kf")
 
 
 # the navigator's discrete state
@@ -454,8 +458,10 @@ _S_T, _S_VALID, _S_N, _S_WEEK, _S_SECONDS = 0, 1, 2, 3, 4
 _S_DOPS = slice(5, 10)
 _S_X = slice(10, 18)
 _S_P = slice(18, 82)
-NAVIGATOR_STATE_SIZE = 82
-"""[t_s, valid, n_satellites, gps_week, gps_seconds, DOPs (5), x (8), P (64, row major)]."""
+_S_FIX = 82
+NAVIGATOR_STATE_SIZE = 83
+"""[t_s, valid (the estimator holds a state), n_satellites, gps_week, gps_seconds, DOPs (5),
+x (8), P (64, row major), fix (the last epoch gave a fix)]."""
 
 
 class GpsNavigator(LeafSystem):
@@ -474,8 +480,8 @@ class GpsNavigator(LeafSystem):
         gps_solution: abstract ``GpsSolution`` of the last processed epoch: antenna position
             (m) and velocity relative to E (m/s) in E, clock bias (s) and drift (s/s), the
             8-state covariance (m, m/s), DOPs, satellites used, ``source`` "gps_ls" or
-            "gps_kf"; invalid before the first fix. Computed from the discrete state only (no
-            direct feedthrough).
+            "gps_kf"; invalid before the first fix and at an epoch with fewer than four
+            satellites used. Computed from the discrete state only (no direct feedthrough).
 
     Modes: "kf" (default), :class:`GpsPvtFilter`, the receiver's own filter, the first filter
     of the paper's loosely coupled scheme; "ls", :func:`least_squares_pvt` at every epoch
@@ -545,16 +551,20 @@ class GpsNavigator(LeafSystem):
         if not obs.valid or (np.isfinite(s[_S_T]) and obs.t_s <= s[_S_T]):
             return EventStatus.DidNothing()
         if self._mode == "kf":
-            sol = self._filter_from(s).step(obs)
+            kf = self._filter_from(s)
+            sol = kf.step(obs)
+            held = kf.initialized  # the filter runs on below four satellites, without a fix
         else:
             x0 = s[_S_X] if s[_S_VALID] > 0.5 else None
             sol = least_squares_pvt(obs, x0, **self._ls).solution
+            held = sol.valid
         s[_S_T] = obs.t_s
         s[_S_WEEK] = obs.gps_week
         s[_S_SECONDS] = obs.gps_seconds
         s[_S_N] = sol.n_satellites
         s[_S_DOPS] = (sol.gdop, sol.pdop, sol.hdop, sol.vdop, sol.tdop)
-        if sol.valid:
+        s[_S_FIX] = 1.0 if sol.valid else 0.0
+        if held:
             s[_S_VALID] = 1.0
             s[_S_X] = state_of(sol)
             s[_S_P] = sol.covariance.reshape(-1)
@@ -571,7 +581,7 @@ class GpsNavigator(LeafSystem):
         x = s[_S_X]
         output.set_value(msg.GpsSolution.make(
             s[_S_T], int(s[_S_WEEK]), s[_S_SECONDS], x[_P], x[_V], x[_B] / C, x[_D] / C,
-            s[_S_P].reshape(8, 8), s[_S_DOPS], int(s[_S_N]), valid=bool(s[_S_VALID] > 0.5),
+            s[_S_P].reshape(8, 8), s[_S_DOPS], int(s[_S_N]), valid=bool(s[_S_FIX] > 0.5),
             source="gps_" + self._mode))
 
 
