@@ -46,6 +46,7 @@ from lvnav.navigation.alignment import (
 from lvnav.navigation.gps_pvt import GpsNavigator
 from lvnav.navigation.gps_solution_L import GpsSolutionInL
 from lvnav.navigation.integrated import IntegratedStrapdownNavigator
+from lvnav.navigation.integrated_platform import IntegratedPlatformNavigator
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.perfect import PerfectNavigation
 from lvnav.navigation.platform import PlatformNavigator
@@ -56,8 +57,8 @@ from lvnav.sensors.gps import nominal_constellation, read_almanac, read_navigati
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas
 from lvnav.sensors.gps.receiver_model import OCXO, TCXO, ReceiverParameters
 from lvnav.sensors.gps.visibility import VisibilityParameters
-from lvnav.sensors.gps_faults import GpsFaultInjector
 from lvnav.sensors.gps_constellation import GpsConstellation
+from lvnav.sensors.gps_faults import GpsFaultInjector
 from lvnav.sensors.gps_receiver import GpsReceiver
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.sensors.platform import GyroStabilizedPlatform
@@ -325,29 +326,39 @@ def add_platform_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
         "GyroStabilizedPlatform",
         GyroStabilizedPlatform(grade, frame, period,
                                element_rng(scenario.seed, "gyro_stabilized_platform"), start))
-    nav = builder.AddNamedSystem(
-        "PlatformNavigator",
-        PlatformNavigator.on_pad(
-            onboard_model(scenario, frame), grade, start, period_s=period, offset_s=start,
-            navigation_period_s=clock.period_s(r.onboard_clock_hz, r.platform_navigation_hz)))
+    onboard = onboard_model(scenario, frame)
+    nav_period = clock.period_s(r.onboard_clock_hz, r.platform_navigation_hz)
+    if scenario.integration != "none":
+        p0, v0 = onboard.pad_state_L(start)
+        name = "IntegratedNavigator"
+        nav = IntegratedPlatformNavigator(
+            onboard, frame, scenario.integration, grade, p0, v0, start, period, start,
+            clock.period_s(r.onboard_clock_hz, r.gps_hz), navigation_period_s=nav_period)
+    else:
+        name = "PlatformNavigator"
+        nav = PlatformNavigator.on_pad(onboard, grade, start, period_s=period, offset_s=start,
+                                       navigation_period_s=nav_period)
+    nav = builder.AddNamedSystem(name, nav)
     builder.Connect(plant.GetOutputPort("sensed_integrals"),
                     platform.GetInputPort("sensed_integrals"))
     builder.Connect(plant.GetOutputPort("truth_state"), platform.GetInputPort("truth_state"))
     builder.Connect(platform.GetOutputPort("measurement"),
                     nav.GetInputPort("platform_measurement"))
-    return {"GyroStabilizedPlatform": platform, "PlatformNavigator": nav}
+    return {"GyroStabilizedPlatform": platform, name: nav}
 
 
 def add_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
                    frame: LaunchFrame) -> tuple[dict[str, object], object]:
     """The navigation source the scenario names; returns (systems, its nav_solution port)."""
-    if scenario.navigation == "sins":
-        systems = add_strapdown_navigation(builder, scenario, plant, frame)
-        name = "IntegratedNavigator" if "IntegratedNavigator" in systems else "StrapdownNavigator"
+    if scenario.navigation in ("sins", "gsp"):
+        if scenario.navigation == "sins":
+            systems = add_strapdown_navigation(builder, scenario, plant, frame)
+            ins = "StrapdownNavigator"
+        else:
+            systems = add_platform_navigation(builder, scenario, plant, frame)
+            ins = "PlatformNavigator"
+        name = "IntegratedNavigator" if "IntegratedNavigator" in systems else ins
         return systems, systems[name].GetOutputPort("nav_solution")
-    if scenario.navigation == "gsp":
-        systems = add_platform_navigation(builder, scenario, plant, frame)
-        return systems, systems["PlatformNavigator"].GetOutputPort("nav_solution")
     nav = builder.AddNamedSystem("PerfectNavigation", PerfectNavigation(frame))
     builder.Connect(plant.GetOutputPort("truth_state"), nav.GetInputPort("truth_state"))
     return {"PerfectNavigation": nav}, nav.GetOutputPort("nav_solution")

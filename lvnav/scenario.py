@@ -593,9 +593,9 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
     c.one_of("navigation", s.navigation, NAVIGATION_SOURCES)
     c.one_of("integration", s.integration, INTEGRATION_SCHEMES)
     if s.integration != "none":
-        if s.navigation != "sins":
-            c.fail("integration", f"the integration schemes aid the strapdown INS "
-                   f"(navigation: sins), not navigation: {s.navigation}")
+        if s.navigation not in ("sins", "gsp"):
+            c.fail("integration", f"the integration schemes aid an INS (navigation: sins or "
+                   f"gsp), not navigation: {s.navigation}")
         if not s.gps.enabled:
             c.fail("integration", f"integration: {s.integration} needs gps.enabled: true")
     _validate_ins(c, s.ins)

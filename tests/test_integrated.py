@@ -1,4 +1,5 @@
-"""The integrated strapdown navigator (lvnav.navigation.integrated) in small Drake diagrams.
+"""The integrated strapdown and platform navigators (lvnav.navigation.integrated,
+integrated_platform) in small Drake diagrams.
 
 Synthetic truth: a non-rotating vehicle with a constant specific force in L, flying from the
 pad under the onboard model's own gravity (so the mechanization meets no model error), its
@@ -32,6 +33,7 @@ from lvnav.frames import (
     R_EN_enu,
     quat_from_rotation_vector,
     quat_multiply,
+    quat_to_rotmat,
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
@@ -40,9 +42,16 @@ from lvnav.navigation.integrated import (
     FILTER_STATUS,
     IntegratedStrapdownNavigator,
 )
+from lvnav.navigation.integrated_platform import IntegratedPlatformNavigator
 from lvnav.navigation.onboard_model import OnboardModel
+from lvnav.navigation.platform import PlatformNavigator
 from lvnav.navigation.strapdown import StrapdownNavigator
-from lvnav.sensors.grades import DEG_PER_H_IN_RAD_S, AccelerometerGrade, GyroGrade
+from lvnav.sensors.grades import (
+    DEG_PER_H_IN_RAD_S,
+    AccelerometerGrade,
+    GyroGrade,
+    PlatformGrade,
+)
 
 KOUROU = (math.radians(5.236), math.radians(-52.775), 0.0, math.radians(20.0), 1.3)
 FRAME = LaunchFrame.from_site(*KOUROU)
@@ -379,3 +388,82 @@ def test_constructor_checks():
     uncoupled = IntegratedStrapdownNavigator(ONBOARD, FRAME, "uncoupled", ACCEL, GYRO, p0, v0,
                                              q0, 0.0)
     assert uncoupled.n_states == 15
+
+
+# --- the gyro-stabilized platform variant ----------------------------------------------------
+
+PLATFORM_GRADE = PlatformGrade(
+    free_drift_expected_deg_h=[0.0, 0.0, 0.0],
+    acceleration_drift_expected_deg_h_per_g=[0.0, 0.0, 0.0],
+    unbalance_drift_expected_deg_h_per_g=[0.0, 0.0, 0.0],
+    accelerometer_scale_factor_ppm=0.0, accelerometer_misalignment_sigma_arcsec=0.0)
+DRIFT = np.array([0.8, -1.0, 0.6]) * DEG_PER_H_IN_RAD_S  # the platform's drift rate, rad/s
+H_P = 2 * H  # the platform's 50 Hz on the truth's grid
+
+
+class PlatformSource(LeafSystem):
+    """PLATFORM_MEASUREMENT of the truth: a platform turning at the constant DRIFT from L
+    (R_LP = exp([DRIFT t x]), the ekf's platform model with R_HB = I), dW_P = R_PL f_L h + b_a h
+    + VRW noise, and fixed gimbal angles (the attitude output is not checked here)."""
+
+    def __init__(self, seed=4):
+        super().__init__()
+        self._seed = seed
+        self._x = self.DeclareDiscreteState(6)
+        self.DeclareStateOutputPort("measurement", self._x)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(H_P, 0.0, self._update)
+
+    def _update(self, context, state):
+        t = context.get_time()
+        k = round(t / H_P)
+        if k == 0:
+            return
+        R_LP = quat_to_rotmat(quat_from_rotation_vector(DRIFT * (t - 0.5 * H_P)))
+        w = np.random.default_rng([self._seed, k]).standard_normal(3)
+        dW = (R_LP.T @ F_L + B_A) * H_P + (PLATFORM_GRADE.accelerometer_vrw_si
+                                           * math.sqrt(H_P) * w)
+        state.get_mutable_discrete_state(self._x).SetFromVector(
+            np.concatenate([dW, [1.3, 0.02, 0.1]]))
+
+
+def _run_platform(truth, scheme, gps="fix", t_end=T_END):
+    b = DiagramBuilder()
+    gsp = b.AddSystem(PlatformSource())
+    p0, v0 = ONBOARD.pad_state_L(0.0)
+    p0, v0 = p0 - E0[:3], v0 - E0[3:]
+    nav = b.AddSystem(IntegratedPlatformNavigator(ONBOARD, FRAME, scheme, PLATFORM_GRADE, p0,
+                                                  v0, 0.0, period_s=H_P, drift_rate_psd=0.0))
+    free = b.AddSystem(PlatformNavigator(ONBOARD, PLATFORM_GRADE, p0, v0, 0.0, period_s=H_P))
+    b.Connect(gsp.get_output_port(), nav.GetInputPort("platform_measurement"))
+    b.Connect(gsp.get_output_port(), free.get_input_port())
+    src = b.AddSystem(FixSource(truth) if gps == "fix" else ObservablesSource(truth, 6))
+    b.Connect(src.get_output_port(), nav.GetInputPort(
+        "gps_solution" if gps == "fix" else "gps_observables"))
+    sim = Simulator(b.Build())
+    sim.AdvanceTo(t_end)
+    ctx = sim.get_context()
+    return (nav, nav.GetMyContextFromRoot(ctx),
+            free.get_output_port().Eval(free.GetMyContextFromRoot(ctx)))
+
+
+@pytest.mark.parametrize("scheme, gps", [("loose", "fix"), ("tight", "obs")])
+def test_platform_variant_within_its_covariance_and_far_below_the_free_gsp(truth, scheme, gps):
+    """Reference: the filter's covariance (NEES below chi2(0.999, 3)) and the free
+    PlatformNavigator on the same platform samples after 200 s; the drift rate across the
+    specific force is observable through the tilt it causes (-[f x] phi) and is estimated
+    (the filter's drift-rate model matched to the source's constant drift: no random walk)."""
+    nav, ctx, free = _run_platform(truth, scheme, gps)
+    sol = nav.GetOutputPort("nav_solution").Eval(ctx)
+    assert sol.source == scheme and nav.n_states == (18 if scheme == "loose" else 30)
+    e_p, e_v = _errors(truth, sol)
+    e_free, _ = _errors(truth, free)
+    P = sol.covariance
+    assert e_p @ np.linalg.solve(P[:3, :3], e_p) < chi2.ppf(0.999, 3)
+    assert e_v @ np.linalg.solve(P[3:, 3:], e_v) < chi2.ppf(0.999, 3)
+    assert np.linalg.norm(e_free) > 50.0
+    assert np.linalg.norm(e_p) < 0.05 * np.linalg.norm(e_free)
+    _, b_d = nav.bias_estimates(ctx)
+    f_hat = F_L / np.linalg.norm(F_L)
+    across = DRIFT - (DRIFT @ f_hat) * f_hat
+    err = (b_d - DRIFT) - ((b_d - DRIFT) @ f_hat) * f_hat
+    assert np.linalg.norm(err) < 0.3 * np.linalg.norm(across)

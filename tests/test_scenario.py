@@ -418,9 +418,9 @@ def test_bad_navigation_and_gps_values_name_their_field(override, field):
     assert e.value.field_path == field
 
 
-@pytest.mark.parametrize("overrides", [["integration=loose", "navigation=gsp"],
+@pytest.mark.parametrize("overrides", [["integration=loose", "navigation=perfect"],
                                        ["integration=tight", "gps.enabled=false"]])
-def test_an_integration_scheme_needs_the_sins_and_the_receiver(overrides):
+def test_an_integration_scheme_needs_an_ins_and_the_receiver(overrides):
     with pytest.raises(ScenarioError) as e:
         load_scenario(REFERENCE, overrides)
     assert e.value.field_path == "integration"

@@ -20,18 +20,25 @@ Schemes (``scheme``):
 - ``"loose"``: the receiver's own solution (``gps_solution``, a ``NavSolution`` in L with its 6x6
   covariance, :func:`lvnav.navigation.gps_solution_L.gps_solution_in_L`) updates the filter at
   the receiver's epochs only, with R = ``loose_r_factor`` times the receiver's covariance. The
-  receiver's Kalman-filter errors are correlated in time; using each of its solutions once, at
-  its epoch (1 Hz), and optionally inflating R (``loose_r_factor`` > 1) is how that correlation
-  is handled: it is otherwise neglected (a known optimism of cascaded filters).
+  receiver's Kalman-filter errors are correlated in time; each of its solutions is used once,
+  at its epoch (1 Hz), and the slowly varying part is modelled by the fix-error states below.
 - ``"loose_aggressive"``: as ``"loose"`` at the epochs; between epochs the last fix is
   extrapolated with the INS's specific-force increments and the onboard gravity (the same
   translational step as the INS, over each covariance step) and applied as a loose measurement
   at every covariance step, with R = ``aggressive_r_factor`` times the fix's covariance. The
   extrapolated fix repeats the fix's error (fully correlated with it and with the previous
   extrapolations), so the default factor is the number of pseudo-updates per GPS period: the
-  information they add per period is then at most that of one more fix.
+  information they add per period is then at most that of one more fix. A fix is extrapolated
+  for 1.5 GPS periods at most: without a new fix (a receiver without a fix, an outage, a
+  gated-out fix) the scheme coasts as ``"loose"`` does, because a fix carried on by the INS's
+  own increments for long measures nothing but the INS.
+- The loose schemes' correlation of the receiver filter's errors: the fix's position error is
+  three Gauss-Markov states of the filter (``fix_bias_sigma_m``, ``fix_bias_time_s``), so
+  repeated fixes with the same slowly varying error are not averaged as if independent; the
+  fix's own covariance is its white part.
 - ``"tight"``: pseudoranges and pseudorange rates (``gps_observables``) update the 17-state
-  filter (with the receiver clock bias and drift) satellite by satellite
+  filter (with the receiver clock bias and drift, then k_I, the broadcast ionosphere's scale
+  error, and one signal-in-space range bias per receiver channel) satellite by satellite
   (:func:`lvnav.navigation.ekf.update_tight`), with the modelled ionospheric and tropospheric
   delays of the receiver's own PVT (:func:`lvnav.navigation.gps_pvt.atmospheric_corrections`).
   The clock states are initialized at the first epoch with any satellites from the median
@@ -49,7 +56,12 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
-from lvnav.frames import LaunchFrame, quat_to_rotmat
+from lvnav.frames import (
+    LaunchFrame,
+    quat_from_rotation_vector,
+    quat_multiply,
+    quat_to_rotmat,
+)
 from lvnav.navigation import ekf
 from lvnav.navigation.gps_pvt import atmospheric_corrections, atmospheric_rates
 from lvnav.navigation.onboard_model import OnboardModel
@@ -65,10 +77,18 @@ SCHEMES = ("uncoupled", "loose", "loose_aggressive", "tight")
 """The integration schemes of :class:`IntegratedStrapdownNavigator`."""
 
 
-@functools.lru_cache(maxsize=8)
-def integrated_state_layout(n_states: int, n_slots: int = 0) -> msg.VectorLayout:
-    """The discrete state of :class:`IntegratedStrapdownNavigator` with an n_states filter and
-    n_slots range-bias channels (one vector)."""
+STRAPDOWN_FIELDS = (
+    ("dv_prev_B", 3, "m/s"),  # the last sample's compensated increments (coning, sculling)
+    ("dtheta_prev_B", 3, "rad"),
+)
+"""The strapdown mechanization's own fields of the integrated navigator's state."""
+
+
+@functools.lru_cache(maxsize=16)
+def integrated_state_layout(n_states: int, n_slots: int = 0,
+                            ins_fields: tuple = STRAPDOWN_FIELDS) -> msg.VectorLayout:
+    """The discrete state of an :class:`IntegratedNavigator` with an n_states filter, n_slots
+    range-bias channels and its mechanization's own fields (one vector)."""
     return msg.VectorLayout("IntegratedNavigatorState", [
         ("t", 1, "s"),  # time of the last consumed IMU sample (the start time before any)
         ("samples", 1, "1"),  # IMU samples consumed
@@ -76,8 +96,6 @@ def integrated_state_layout(n_states: int, n_slots: int = 0) -> msg.VectorLayout
         ("v_L", 3, "m/s"),  # inertial velocity, at t
         ("q_LB", 4, "1"),  # attitude B to L, at t
         ("w_IB_B", 3, "rad/s"),  # mean compensated body rate over the last sample
-        ("dv_prev_B", 3, "m/s"),  # the last sample's compensated increments (coning, sculling)
-        ("dtheta_prev_B", 3, "rad"),
         ("t_prev", 1, "s"),  # the sample before: time, and the INS solution then (uncorrected
         ("p_prev_L", 3, "m"),  # by this sample's update), for a fix one sample late
         ("v_prev_L", 3, "m/s"),
@@ -99,18 +117,20 @@ def integrated_state_layout(n_states: int, n_slots: int = 0) -> msg.VectorLayout
         ("nis_last", 1, "1"),  # NIS of the last update (tight: mean of its scalar NIS)
         ("clock_init", 1, "1"),  # 1 once the clock states are initialized (tight)
         ("fix_valid", 1, "1"),  # 1 once an extrapolated fix exists (loose_aggressive)
+        ("t_fix", 1, "s"),  # time of the fix being extrapolated
         ("p_fix_L", 3, "m"),  # the extrapolated fix, at t_cov
         ("v_fix_L", 3, "m/s"),
         ("R_fix", 36, "SI"),  # the fix's covariance (6 x 6, row-major)
         ("nis_sum", 1, "1"),  # sum of the NIS of the accepted measurements (block, per update)
         ("nis_dof", 1, "1"),  # and of their degrees of freedom
         ("slot_prn", n_slots, "1"),  # PRN of each range-bias channel (0: free), tight
+        *ins_fields,
     ])
 
 
 INTEGRATED_STATE = integrated_state_layout(ekf.N_TIGHT)
-"""The layout of the tight scheme without measurement-error states, for reference; each
-navigator's own is :attr:`IntegratedStrapdownNavigator.state_layout`."""
+"""The layout of the strapdown tight scheme without measurement-error states, for reference;
+each navigator's own is :attr:`IntegratedNavigator.state_layout`."""
 
 FILTER_STATUS = msg.VectorLayout(
     "IntegratedFilterStatus",
@@ -138,85 +158,54 @@ def _slices(layout):
     return S, {name: s.start for name, s in S.items() if s.stop - s.start == 1}
 
 
-class IntegratedStrapdownNavigator(LeafSystem):
-    """SINS mechanization with GPS/INS integration (uncoupled, loose, aggressive, tight).
+class IntegratedNavigator(LeafSystem):
+    """The GPS/INS integration around an INS mechanization: the part the strapdown and the
+    platform variants share (not a system to build alone: use :class:`IntegratedStrapdownNavigator`
+    or :class:`lvnav.navigation.integrated_platform.IntegratedPlatformNavigator`).
 
-    .. pydrake_system::
+    It owns the GPS inputs, the outputs, the discrete state (:attr:`state_layout`), the
+    covariance step, the measurement updates of every scheme and the closed loop; a subclass
+    supplies the mechanization of one sample (:meth:`_mechanize`) and the correction of its
+    solution by the estimated errors (:meth:`_correct`). The filter's options (keyword
+    arguments of the subclasses, SI units):
 
-        name: IntegratedStrapdownNavigator
-        input_ports:
-        - imu_measurement
-        - gps_observables
-        - gps_solution
-        output_ports:
-        - nav_solution
-        - filter_status
-
-    Ports (contracts in :mod:`lvnav.messages`):
-        imu_measurement: ``IMU_INCREMENTS`` (6): the StrapdownImu's last sample, dv_S (m/s)
-            and dtheta_S (rad), used as dv_B, dtheta_B (S = B nominal).
-        gps_observables: abstract ``GpsObservables`` of the ``GpsReceiver`` (E frame; epoch
-            t_s in s from lift-off). Read by ``"tight"`` only.
-        gps_solution: abstract ``NavSolution`` in L with the 6x6 covariance of (p_L m, v_L
-            m/s), from :func:`lvnav.navigation.gps_solution_L.gps_solution_in_L` (the
-            ``GpsSolutionInL`` adapter). Read by ``"uncoupled"``, ``"loose"`` and
-            ``"loose_aggressive"``; an invalid solution is ignored.
-        nav_solution: abstract ``NavSolution`` at the time of the last consumed IMU sample:
-            p_L (m), v_L (m/s, inertial) in L, q_LB, w_IB_B (rad/s, bias-compensated),
-            ``source`` = the scheme's name, ``covariance`` = the filter's 6x6 (p_L, v_L) block.
-            Computed from the discrete state only: no direct feedthrough, no algebraic loop.
-        filter_status: ``FILTER_STATUS`` vector, from the state only.
-
-    Unused or unconnected GPS inputs: each GPS input is read only when the scheme uses it and
-    only if it has a value (``InputPort.HasValue``): an unconnected input leaves the navigator
-    a free INS (with the filter's covariance growing). Connect the scheme's input.
-
-    Timing contract (DESIGN section 10): one periodic *discrete* update with the IMU's period
-    and offset, reading the IMU's fresh sample (the IMU's update is unrestricted), each sample
-    once (the state keeps the time of the last; an event at or before it is skipped, and the
-    sample's length is the time since it), as :class:`StrapdownNavigator` does. Per sample:
-
-    1. increments compensated by the bias estimates (:func:`ekf.compensate_increments`), the
-       strapdown step (attitude with coning, velocity increment with sculling, trapezoidal
-       translational step with the onboard gravity at the midpoint);
-    2. every ``N = covariance_period_s / period_s`` samples the covariance time update over the
-       step, with its mean specific force in L (sum of dv_L / step) and the attitude at the
-       step's midpoint (:func:`ekf.propagate`); a GPS epoch first closes the running step, so
-       the update always meets a covariance at its own time;
-    3. when the GPS input carries an epoch newer than the last consumed (``t_s`` greater than
-       it) and ``t_s`` is this sample's time within half an IMU period (a receiver with an
-       unrestricted update at the same instants, like ``GpsReceiver``, or the test sources),
-       the innovation is formed against the INS solution now; when ``t_s`` is the *previous*
-       sample's time (a producer with a discrete update, such as ``GpsNavigator`` behind
-       ``GpsSolutionInL``, is read one IMU sample late), against the INS solution saved at the
-       previous sample, and the correction is applied now (the error state's change over one
-       sample, dv h, is neglected; the uncoupled reset carries the fix forward by the INS's own
-       increment). Any other new epoch is counted (``n_skipped``) and ignored. Then the closed-
-       loop feedback (:func:`ekf.feedback`).
-
-    Assumptions and limitations: S = B, no lever arm between the IMU and the antenna; the
-    15/17-state error model of :mod:`lvnav.navigation.ekf` (no scale factor, misalignment or
-    g-sensitivity states: their effect must be covered by Q); J2 neglected in the error
-    dynamics' gravity gradient; the mechanization at every IMU sample (no 1 Hz option); no
-    pad vertical aiding (a long pad hold without GPS diverges vertically); an epoch off the
-    IMU grid by more than half a period is ignored.
-
-    Paper: section II (the integration schemes: uncoupled, loosely coupled with the receiver's
-    filter in cascade, its "aggressive" variant, tightly coupled on pseudoranges and
-    pseudorange rates); section III (the SINS algorithm).
+    - gate_probability: the chi-square gate of every update (0.9999);
+    - covariance_period_s: the covariance time-update step, a whole multiple of the INS
+      period (0.1 s);
+    - clock0: None (tight: initialize the clock from the first epoch) or (c dt_r m, c ddt_r
+      m/s); sigma_clock0_m, sigma_clock_drift0_m_s: the clock's initial sigmas with clock0;
+    - ure_sigma_m, rate_sigma_floor_m_s: added in quadrature to the receiver's thermal-noise
+      sigmas (tight): the white part of the range error (tropospheric residual, multipath
+      above the pad) and of the rate error (0.5 m, 0.02 m/s);
+    - correct_atmosphere: model the ionospheric and tropospheric delays and their rates (tight);
+    - loose_r_factor: R of a fix = factor times its covariance (loose schemes, 1);
+    - aggressive_r_factor: R of an extrapolated fix = factor times the fix's covariance;
+      default the number of covariance steps per GPS period;
+    - default_fix_sigmas: (m, m/s) per axis, for a fix that carries no covariance;
+    - range_bias_channels: tight: range-bias states, one per receiver channel (12; 0: none,
+      the signal-in-space error is then white in R);
+    - sis_sigma_m, sis_time_s: tight: the 1-sigma (1 m) and correlation time (inf: a random
+      constant) of each satellite's signal-in-space range error (ephemeris and clock: the
+      receiver's ``EphemerisErrorSigmas`` give about 1 m);
+    - iono_scale_sigma: tight: the 1-sigma of k_I, the broadcast ionosphere model's relative
+      error (0.5: the Klobuchar model removes about half of the delay; 0: no k_I state);
+    - fix_bias_sigma_m, fix_bias_time_s: loose schemes: the 1-sigma (3 m per axis) and
+      correlation time (1800 s) of the fix's position-error states (0 m: none). The defaults:
+      the receiver's position error from its uncorrected signal-in-space and ionospheric
+      errors (about 1 m and half the broadcast ionosphere's metres of range, times a PDOP near
+      2), which persist for the satellites' ephemeris age (hours) and change as satellites
+      come and go (tens of minutes).
     """
 
     def __init__(self, onboard: OnboardModel, frame: LaunchFrame, scheme: str,
-                 accel: AccelerometerGrade, gyro: GyroGrade, p0_L, v0_L, q0_LB, t0_s: float,
-                 period_s: float = 0.01, offset_s: float | None = None,
-                 gps_period_s: float = 1.0, *, sigma_p0_m: float = 10.0,
-                 sigma_v0_m_s: float = 0.1, sigma_phi0_rad: float = 1e-3, P0=None,
-                 gate_probability: float = 0.9999, covariance_period_s: float = 0.1,
-                 bias_model: str = "random_constant", clock_allan=ekf.TCXO_ALLAN,
-                 clock0=None, sigma_clock0_m: float = 3.0e4, sigma_clock_drift0_m_s: float = 30.0,
-                 ure_sigma_m: float = 0.5, rate_sigma_floor_m_s: float = 0.02,
-                 correct_atmosphere: bool = True, loose_r_factor: float = 1.0,
-                 aggressive_r_factor: float | None = None,
+                 noise: ekf.ProcessNoise, P0, p0_L, v0_L, q0_LB, t0_s: float,
+                 period_s: float, offset_s: float | None, gps_period_s: float, *,
+                 ins_input: tuple[str, int], ins_fields: tuple = (), ins_state0=None,
+                 platform: bool = False, gate_probability: float = 0.9999,
+                 covariance_period_s: float = 0.1, clock0=None, sigma_clock0_m: float = 3.0e4,
+                 sigma_clock_drift0_m_s: float = 30.0, ure_sigma_m: float = 0.5,
+                 rate_sigma_floor_m_s: float = 0.02, correct_atmosphere: bool = True,
+                 loose_r_factor: float = 1.0, aggressive_r_factor: float | None = None,
                  default_fix_sigmas=(10.0, 0.5), range_bias_channels: int = 12,
                  sis_sigma_m: float = 1.0, sis_time_s: float = math.inf,
                  iono_scale_sigma: float = 0.5, fix_bias_sigma_m: float = 3.0,
@@ -226,43 +215,19 @@ class IntegratedStrapdownNavigator(LeafSystem):
             onboard: the onboard model (gravity g(X) of the mechanization).
             frame: the launch frame L (GPS geometry of the tight scheme).
             scheme: one of ``SCHEMES``.
-            accel, gyro: the IMU's grades: the filter's process noise
-                (:meth:`ekf.ProcessNoise.from_grades`) and its initial bias sigmas
-                (:func:`ekf.bias_sigmas`).
+            noise: the INS's process noise (:class:`ekf.ProcessNoise`); its accelerometer gain
+                time is set to gps_period_s.
+            P0: the initial covariance of the 15 INS error states (15, 15), or of the whole
+                state; the clock and measurement-error states get their own sigmas.
             p0_L, v0_L, q0_LB: the INS solution at t0_s (m, m/s in L; attitude B to L).
-            t0_s: the start time, s from lift-off (the IMU's first latch).
-            period_s, offset_s: the IMU's sample period and first instant (default t0_s), s.
-            gps_period_s: the GPS epoch period, s (the default aggressive factor, and the time
-                the accelerometers' unmodelled gain errors go unseen: ``ProcessNoise``).
-            sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad: initial 1-sigma of the position (m),
-                velocity (m/s) and attitude (rad) errors, per axis; ignored with P0.
-            P0: an initial covariance (15, 15) or, for "tight", (17, 17) (a 15 x 15 one is
-                completed with the clock sigmas).
-            gate_probability: the chi-square gate of every update.
-            covariance_period_s: the covariance time-update step, a whole multiple of period_s.
-            bias_model: "random_constant" or "gauss_markov" (:meth:`ProcessNoise.from_grades`).
-            clock_allan: (h0, h_-2) of the receiver's oscillator (tight: clock process noise).
-            clock0: None (initialize from the first epoch) or (c dt_r m, c ddt_r m/s).
-            sigma_clock0_m, sigma_clock_drift0_m_s: the clock's initial sigmas with clock0.
-            ure_sigma_m, rate_sigma_floor_m_s: added in quadrature to the receiver's
-                thermal-noise sigmas (tight), as the receiver's own PVT does.
-            correct_atmosphere: model the ionospheric and tropospheric delays (tight).
-            loose_r_factor: R of a fix = factor times its covariance (loose schemes).
-            aggressive_r_factor: R of an extrapolated fix = factor times the fix's covariance;
-                default the number of covariance steps per GPS period.
-            default_fix_sigmas: (m, m/s) per axis, for a fix that carries no covariance.
-            range_bias_channels: tight: the range-bias states, one per receiver channel (0:
-                none; the signal-in-space error is then white in R).
-            sis_sigma_m, sis_time_s: tight: the 1-sigma (m) and correlation time (s, inf: a
-                random constant) of each satellite's signal-in-space range error.
-            iono_scale_sigma: tight: the 1-sigma of k_I, the broadcast ionosphere model's
-                relative error (0: no k_I state).
-            fix_bias_sigma_m, fix_bias_time_s: loose schemes: the 1-sigma (m, per axis) and
-                correlation time (s) of the fix's position-error states (0 m: none). The
-                defaults: the receiver's position error from its uncorrected signal-in-space
-                and ionospheric errors (about 1 m and half the broadcast ionosphere's metres
-                of range, times a PDOP near 2), which persist for the satellites' ephemeris
-                age (hours) and change as satellites come and go (tens of minutes).
+            t0_s: the start time, s from lift-off (the sensor's first latch).
+            period_s, offset_s: the sensor's sample period and first instant (default t0_s).
+            gps_period_s: the GPS epoch period, s.
+            ins_input: (name, size) of the sensor's input port.
+            ins_fields, ins_state0: the mechanization's own state fields (name, size, unit)
+                and their initial values ({name: value}).
+            platform: the gyro-stabilized platform's error model (:mod:`ekf`).
+            The rest: the filter's options (class docstring).
         """
         super().__init__()
         if scheme not in SCHEMES:
@@ -275,8 +240,12 @@ class IntegratedStrapdownNavigator(LeafSystem):
         self._frame = frame
         self._period_s = float(period_s)
         self._n_cov = int(n_cov)
+        self._platform = bool(platform)
         self._tight = scheme == "tight"
         self._n_core = ekf.N_TIGHT if self._tight else ekf.N_INS
+        if not self._tight:
+            noise = dataclasses.replace(noise, clock_bias_psd=0.0, clock_drift_psd=0.0)
+        self._noise = dataclasses.replace(noise, accel_gain_time_s=float(gps_period_s))
         aug_T, aug_sigma = [], []
         self._iono = self._fix_bias = None
         self._slots = 0
@@ -297,11 +266,8 @@ class IntegratedStrapdownNavigator(LeafSystem):
         self._bias0 = self._n_core + (0 if self._iono is None else 1)  # first range bias
         self._sis_white = 0.0 if self._slots else float(sis_sigma_m)
         self._n = self._n_core + self._aug_T.size
-        self._layout = integrated_state_layout(self._n, self._slots)
+        self._layout = integrated_state_layout(self._n, self._slots, tuple(ins_fields))
         self._S, self._I = _slices(self._layout)
-        self._noise = dataclasses.replace(ekf.ProcessNoise.from_grades(
-            accel, gyro, bias_model, clock=clock_allan if self._tight else None),
-            accel_gain_time_s=float(gps_period_s))
         self._gate = float(gate_probability)
         self._ure = float(ure_sigma_m)
         self._rate_floor = float(rate_sigma_floor_m_s)
@@ -309,16 +275,13 @@ class IntegratedStrapdownNavigator(LeafSystem):
         self._r_loose = float(loose_r_factor)
         self._r_aggr = (max(1.0, gps_period_s / covariance_period_s - 1.0)
                         if aggressive_r_factor is None else float(aggressive_r_factor))
+        self._extrapolate_s = 1.5 * float(gps_period_s)
         sp, sv = default_fix_sigmas
         self._R_default = np.diag([sp**2] * 3 + [sv**2] * 3)
         offset = float(t0_s) if offset_s is None else float(offset_s)
 
         n, nc = self._n, self._n_core
-        if P0 is None:
-            sb_a, sb_g = ekf.bias_sigmas(accel, gyro)
-            P = ekf.initial_covariance(sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad, sb_a, sb_g)
-        else:
-            P = np.array(P0, dtype=float)
+        P = np.array(P0, dtype=float)
         if P.shape == (ekf.N_INS, ekf.N_INS) and nc == ekf.N_TIGHT:
             P17 = np.zeros((nc, nc))
             P17[:15, :15] = P
@@ -354,9 +317,11 @@ class IntegratedStrapdownNavigator(LeafSystem):
             s0[self._S["x"].start + ekf.CLOCK] = clock0[0]
             s0[self._S["x"].start + ekf.CLOCK_DRIFT] = clock0[1]
             s0[self._I["clock_init"]] = 1.0
+        for name, value in (ins_state0 or {}).items():
+            s0[self._S[name]] = value
         self._s0 = s0
 
-        self._imu = self.DeclareVectorInputPort("imu_measurement", msg.IMU_INCREMENTS.size)
+        self._ins_input = self.DeclareVectorInputPort(*ins_input)
         self._obs = self.DeclareAbstractInputPort(
             "gps_observables", AbstractValue.Make(msg.GPS_OBSERVABLES_NONE))
         self._sol = self.DeclareAbstractInputPort(
@@ -417,25 +382,10 @@ class IntegratedStrapdownNavigator(LeafSystem):
         if t <= t_last:
             return EventStatus.DidNothing()  # the zero-length sample at the start instant
         h = t - t_last
-        u = self._imu.Eval(context)
-        if self._scheme == "uncoupled":
-            dv = (float(u[0]), float(u[1]), float(u[2]))
-            dth = (float(u[3]), float(u[4]), float(u[5]))
-        else:
-            ba = s[self._S["b_a_B"]]
-            bg = s[self._S["b_g_B"]]
-            dv = (float(u[0] - ba[0] * h), float(u[1] - ba[1] * h), float(u[2] - ba[2] * h))
-            dth = (float(u[3] - bg[0] * h), float(u[4] - bg[1] * h), float(u[5] - bg[2] * h))
-        q = tuple(s[self._S["q_LB"]].tolist())
-        dv_prev = tuple(s[self._S["dv_prev_B"]].tolist())
-        dth_prev = tuple(s[self._S["dtheta_prev_B"]].tolist())
-        p_old = tuple(s[self._S["p_L"]].tolist())
-        v_old = tuple(s[self._S["v_L"]].tolist())
-        dW = _velocity_increment_L(q, dv, dth, dv_prev, dth_prev)
-        q_new = _attitude_update(q, dth, dth_prev)
-        hh = 0.5 * h
-        p, v, _ = _translational_step(p_old, v_old, dW, (dW[0] * hh, dW[1] * hh, dW[2] * hh),
-                                      h, t_last, self._onboard)
+        u = self._ins_input.Eval(context)
+        p_old = s[self._S["p_L"]].copy()
+        v_old = s[self._S["v_L"]].copy()
+        dW = self._mechanize(s, t, t_last, h, u)
         # covariance-step accumulators
         W = s[self._S["dW_cov_L"]]
         Sg = s[self._S["dS_cov_L"]]
@@ -445,12 +395,6 @@ class IntegratedStrapdownNavigator(LeafSystem):
         s[self._I["n_cov"]] += 1.0
         s[self._I["t"]] = t
         s[self._I["samples"]] += 1.0
-        s[self._S["p_L"]] = p
-        s[self._S["v_L"]] = v
-        s[self._S["q_LB"]] = q_new
-        s[self._S["w_IB_B"]] = (dth[0] / h, dth[1] / h, dth[2] / h)
-        s[self._S["dv_prev_B"]] = dv
-        s[self._S["dtheta_prev_B"]] = dth
         s[self._I["t_prev"]] = t_last
         s[self._S["p_prev_L"]] = p_old
         s[self._S["v_prev_L"]] = v_old
@@ -490,9 +434,11 @@ class IntegratedStrapdownNavigator(LeafSystem):
         W = s[self._S["dW_cov_L"]].copy()
         Sg = s[self._S["dS_cov_L"]].copy()
         q0 = s[self._S["q_cov_LB"]]
-        q1 = s[self._S["q_LB"]]
-        qm = q0 + q1 if float(q0 @ q1) >= 0.0 else q1 - q0
-        R_mid = quat_to_rotmat(qm / np.linalg.norm(qm))
+        q1 = s[self._S["q_LB"]].copy()
+        R_mid = None
+        if not self._platform:  # the strapdown's sensor axes: the attitude at mid-step
+            qm = q0 + q1 if float(q0 @ q1) >= 0.0 else q1 - q0
+            R_mid = quat_to_rotmat(qm / np.linalg.norm(qm))
         xs, Ps = self._S["x"], self._S["P"]
         x = s[xs][:n].copy()
         P = s[Ps].reshape(n, n)
@@ -500,9 +446,9 @@ class IntegratedStrapdownNavigator(LeafSystem):
         if n > self._n_core:
             decay, q_aug = ekf.gauss_markov_step(dt, self._aug_T, self._aug_sigma)
             x, P = ekf.propagate_augmented(x, P, self._n_core, decay, q_aug, W / dt, R_mid, r_L,
-                                           dt, self._noise)
+                                           dt, self._noise, self._platform)
         else:
-            x, P = ekf.propagate(x, P, W / dt, R_mid, r_L, dt, self._noise)
+            x, P = ekf.propagate(x, P, W / dt, R_mid, r_L, dt, self._noise, self._platform)
         if (self._noise.accel_bias_time_s < math.inf
                 or self._noise.gyro_bias_time_s < math.inf):
             b_a, b_g = ekf.propagate_bias_estimates(s[self._S["b_a_B"]], s[self._S["b_g_B"]], dt,
@@ -510,6 +456,9 @@ class IntegratedStrapdownNavigator(LeafSystem):
             s[self._S["b_a_B"]] = b_a
             s[self._S["b_g_B"]] = b_g
         self._store_filter(s, x, P)
+        if (self._scheme == "loose_aggressive" and s[self._I["fix_valid"]] > 0.5
+                and t - s[self._I["t_fix"]] > self._extrapolate_s):
+            s[self._I["fix_valid"]] = 0.0  # no fix for too long: stop extrapolating the last
         if self._scheme == "loose_aggressive" and s[self._I["fix_valid"]] > 0.5:
             pf, vf, _ = _translational_step(tuple(s[self._S["p_fix_L"]].tolist()),
                                             tuple(s[self._S["v_fix_L"]].tolist()),
@@ -529,7 +478,7 @@ class IntegratedStrapdownNavigator(LeafSystem):
         s[self._I["n_cov"]] = 0.0
         s[self._S["dW_cov_L"]] = 0.0
         s[self._S["dS_cov_L"]] = 0.0
-        s[self._S["q_cov_LB"]] = q1
+        s[self._S["q_cov_LB"]] = s[self._S["q_LB"]]
 
     def _store_filter(self, s, x, P):
         n = self._n
@@ -538,15 +487,30 @@ class IntegratedStrapdownNavigator(LeafSystem):
         s[self._S["P"]] = np.asarray(P).ravel()
 
     def _feedback(self, s):
+        """The closed loop: the estimated errors correct the INS (:meth:`_correct`), the bias
+        errors join the fed-back estimates, and those error states return to zero (the clock
+        and measurement-error states are whole states and stay)."""
         S = self._S
-        p, v, q, b_a, b_g, x = ekf.feedback(s[S["x"]], s[S["p_L"]], s[S["v_L"]], s[S["q_LB"]],
-                                            s[S["b_a_B"]], s[S["b_g_B"]])
-        s[self._S["p_L"]] = p
-        s[self._S["v_L"]] = v
-        s[self._S["q_LB"]] = q
-        s[self._S["b_a_B"]] = b_a
-        s[self._S["b_g_B"]] = b_g
+        x = s[S["x"]].copy()
+        self._correct(s, x[ekf.DP], x[ekf.DV], x[ekf.PHI])
+        s[S["b_a_B"]] = s[S["b_a_B"]] + x[ekf.BA]
+        s[S["b_g_B"]] = s[S["b_g_B"]] + x[ekf.BG]
+        x[:ekf.N_INS] = 0.0
         s[S["x"]] = x
+
+    # -- the mechanization's hooks ------------------------------------------------------
+
+    def _mechanize(self, s, t, t_last, h, u):
+        """Advance the INS by one sample of length h ending at t with the sensor's input u
+        (compensated by the fed-back bias estimates): update p_L, v_L, q_LB, w_IB_B and the
+        mechanization's own fields in s; return the sample's specific-force velocity
+        increment in L (m/s, 3 floats) for the covariance step."""
+        raise NotImplementedError
+
+    def _correct(self, s, dp_L, dv_L, phi_L):
+        """Correct the INS solution in s by the estimated errors (truth minus estimate):
+        position dp_L (m), velocity dv_L (m/s), attitude (or platform drift) phi_L (rad)."""
+        raise NotImplementedError
 
     def _measurement_update(self, s, t, m, late: bool):
         n = self._n
@@ -570,8 +534,7 @@ class IntegratedStrapdownNavigator(LeafSystem):
             pz = m.p_L + (p_now - p_ref)
             vz = m.v_L + (v_now - v_ref)
             p, v, P = ekf.reset_uncoupled(pz, vz, P, R)
-            s[self._S["p_L"]] = p
-            s[self._S["v_L"]] = v
+            self._correct(s, p - p_now, v - v_now, np.zeros(3))
             x[:6] = 0.0
             self._store_filter(s, x, P)
             s[self._I["n_used"]] += 1.0
@@ -584,6 +547,7 @@ class IntegratedStrapdownNavigator(LeafSystem):
         self._store_filter(s, res.x, res.P)
         if self._scheme == "loose_aggressive" and not res.rejected[0]:
             s[self._I["fix_valid"]] = 1.0  # a gated-out fix is not extrapolated either
+            s[self._I["t_fix"]] = t
             s[self._S["p_fix_L"]] = m.p_L + (p_now - p_ref)
             s[self._S["v_fix_L"]] = m.v_L + (v_now - v_ref)
             s[self._S["R_fix"]] = R.ravel()
@@ -715,4 +679,142 @@ class IntegratedStrapdownNavigator(LeafSystem):
 
 
 
-__all__ = ["FILTER_STATUS", "INTEGRATED_STATE", "SCHEMES", "IntegratedStrapdownNavigator"]
+class IntegratedStrapdownNavigator(IntegratedNavigator):
+    """SINS mechanization with GPS/INS integration (uncoupled, loose, aggressive, tight).
+
+    .. pydrake_system::
+
+        name: IntegratedStrapdownNavigator
+        input_ports:
+        - imu_measurement
+        - gps_observables
+        - gps_solution
+        output_ports:
+        - nav_solution
+        - filter_status
+
+    Ports (contracts in :mod:`lvnav.messages`):
+        imu_measurement: ``IMU_INCREMENTS`` (6): the StrapdownImu's last sample, dv_S (m/s)
+            and dtheta_S (rad), used as dv_B, dtheta_B (S = B nominal).
+        gps_observables: abstract ``GpsObservables`` of the ``GpsReceiver`` (E frame; epoch
+            t_s in s from lift-off). Read by ``"tight"`` only.
+        gps_solution: abstract ``NavSolution`` in L with the 6x6 covariance of (p_L m, v_L
+            m/s), from :func:`lvnav.navigation.gps_solution_L.gps_solution_in_L` (the
+            ``GpsSolutionInL`` adapter). Read by ``"uncoupled"``, ``"loose"`` and
+            ``"loose_aggressive"``; an invalid solution is ignored.
+        nav_solution: abstract ``NavSolution`` at the time of the last consumed IMU sample:
+            p_L (m), v_L (m/s, inertial) in L, q_LB, w_IB_B (rad/s, bias-compensated),
+            ``source`` = the scheme's name, ``covariance`` = the filter's 6x6 (p_L, v_L) block.
+            Computed from the discrete state only: no direct feedthrough, no algebraic loop.
+        filter_status: ``FILTER_STATUS`` vector, from the state only.
+
+    Unused or unconnected GPS inputs: each GPS input is read only when the scheme uses it and
+    only if it has a value (``InputPort.HasValue``): an unconnected input leaves the navigator
+    a free INS (with the filter's covariance growing). Connect the scheme's input.
+
+    Timing contract (DESIGN section 10): one periodic *discrete* update with the IMU's period
+    and offset, reading the IMU's fresh sample (the IMU's update is unrestricted), each sample
+    once (the state keeps the time of the last; an event at or before it is skipped, and the
+    sample's length is the time since it), as :class:`StrapdownNavigator` does. Per sample:
+
+    1. increments compensated by the bias estimates (:func:`ekf.compensate_increments`; the
+       uncoupled scheme estimates no bias, so its increments stay raw), the
+       strapdown step (attitude with coning, velocity increment with sculling, trapezoidal
+       translational step with the onboard gravity at the midpoint);
+    2. every ``N = covariance_period_s / period_s`` samples the covariance time update over the
+       step, with its mean specific force in L (sum of dv_L / step) and the attitude at the
+       step's midpoint (:func:`ekf.propagate`); a GPS epoch first closes the running step, so
+       the update always meets a covariance at its own time;
+    3. when the GPS input carries an epoch newer than the last consumed (``t_s`` greater than
+       it) and ``t_s`` is this sample's time within half an IMU period (a receiver with an
+       unrestricted update at the same instants, like ``GpsReceiver``, or the test sources),
+       the innovation is formed against the INS solution now; when ``t_s`` is the *previous*
+       sample's time (a producer with a discrete update, such as ``GpsNavigator`` behind
+       ``GpsSolutionInL``, is read one IMU sample late), against the INS solution saved at the
+       previous sample, and the correction is applied now (the error state's change over one
+       sample, dv h, is neglected; the uncoupled reset carries the fix forward by the INS's own
+       increment). Any other new epoch is counted (``n_skipped``) and ignored. Then the closed-
+       loop feedback (:meth:`IntegratedNavigator._feedback`, as :func:`ekf.feedback`).
+
+    The filter's options (keyword arguments) are those of :class:`IntegratedNavigator`.
+
+    Assumptions and limitations: S = B, no lever arm between the IMU and the antenna; the
+    15/17-state error model of :mod:`lvnav.navigation.ekf` (no scale factor, misalignment or
+    g-sensitivity states: their effect must be covered by Q); J2 neglected in the error
+    dynamics' gravity gradient; the mechanization at every IMU sample (no 1 Hz option); no
+    pad vertical aiding (a long pad hold without GPS diverges vertically); an epoch off the
+    IMU grid by more than half a period is ignored.
+
+    Paper: section II (the integration schemes: uncoupled, loosely coupled with the receiver's
+    filter in cascade, its "aggressive" variant, tightly coupled on pseudoranges and
+    pseudorange rates); section III (the SINS algorithm).
+    """
+
+    def __init__(self, onboard: OnboardModel, frame: LaunchFrame, scheme: str,
+                 accel: AccelerometerGrade, gyro: GyroGrade, p0_L, v0_L, q0_LB, t0_s: float,
+                 period_s: float = 0.01, offset_s: float | None = None,
+                 gps_period_s: float = 1.0, *, sigma_p0_m: float = 10.0,
+                 sigma_v0_m_s: float = 0.1, sigma_phi0_rad=1e-3, P0=None,
+                 bias_model: str = "random_constant", clock_allan=ekf.TCXO_ALLAN, **options):
+        """
+        Args:
+            onboard: the onboard model (gravity g(X) of the mechanization).
+            frame: the launch frame L (GPS geometry of the tight scheme).
+            scheme: one of ``SCHEMES``.
+            accel, gyro: the IMU's grades: the filter's process noise
+                (:meth:`ekf.ProcessNoise.from_grades`) and its initial bias sigmas
+                (:func:`ekf.bias_sigmas`).
+            p0_L, v0_L, q0_LB: the INS solution at t0_s (m, m/s in L; attitude B to L).
+            t0_s: the start time, s from lift-off (the IMU's first latch).
+            period_s, offset_s: the IMU's sample period and first instant (default t0_s), s.
+            gps_period_s: the GPS epoch period, s.
+            sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad: initial 1-sigma of the position (m),
+                velocity (m/s) and attitude (rad, scalar or per axis in L) errors; ignored
+                with P0.
+            P0: an initial covariance of the 15 INS error states, or of the whole state.
+            bias_model: "random_constant" or "gauss_markov" (:meth:`ProcessNoise.from_grades`).
+            clock_allan: (h0, h_-2) of the receiver's oscillator (tight: clock process noise).
+            options: the filter's options (:class:`IntegratedNavigator`).
+        """
+        if P0 is None:
+            sb_a, sb_g = ekf.bias_sigmas(accel, gyro)
+            P0 = ekf.initial_covariance(sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad, sb_a, sb_g)
+        noise = ekf.ProcessNoise.from_grades(accel, gyro, bias_model, clock=clock_allan)
+        super().__init__(onboard, frame, scheme, noise, P0, p0_L, v0_L, q0_LB, t0_s, period_s,
+                         offset_s, gps_period_s, ins_input=("imu_measurement",
+                                                            msg.IMU_INCREMENTS.size),
+                         ins_fields=STRAPDOWN_FIELDS, **options)
+
+    def _mechanize(self, s, t, t_last, h, u):
+        S = self._S
+        ba = s[S["b_a_B"]]
+        bg = s[S["b_g_B"]]
+        dv = (float(u[0] - ba[0] * h), float(u[1] - ba[1] * h), float(u[2] - ba[2] * h))
+        dth = (float(u[3] - bg[0] * h), float(u[4] - bg[1] * h), float(u[5] - bg[2] * h))
+        q = tuple(s[S["q_LB"]].tolist())
+        dv_prev = tuple(s[S["dv_prev_B"]].tolist())
+        dth_prev = tuple(s[S["dtheta_prev_B"]].tolist())
+        dW = _velocity_increment_L(q, dv, dth, dv_prev, dth_prev)
+        hh = 0.5 * h
+        p, v, _ = _translational_step(tuple(s[S["p_L"]].tolist()), tuple(s[S["v_L"]].tolist()),
+                                      dW, (dW[0] * hh, dW[1] * hh, dW[2] * hh), h, t_last,
+                                      self._onboard)
+        s[S["p_L"]] = p
+        s[S["v_L"]] = v
+        s[S["q_LB"]] = _attitude_update(q, dth, dth_prev)
+        s[S["w_IB_B"]] = (dth[0] / h, dth[1] / h, dth[2] / h)
+        s[S["dv_prev_B"]] = dv
+        s[S["dtheta_prev_B"]] = dth
+        return dW
+
+    def _correct(self, s, dp_L, dv_L, phi_L):
+        S = self._S
+        s[S["p_L"]] = s[S["p_L"]] + dp_L
+        s[S["v_L"]] = s[S["v_L"]] + dv_L
+        q = quat_multiply(quat_from_rotation_vector(phi_L), s[S["q_LB"]])
+        s[S["q_LB"]] = q / np.linalg.norm(q)
+
+
+
+__all__ = ["FILTER_STATUS", "INTEGRATED_STATE", "SCHEMES", "STRAPDOWN_FIELDS",
+           "IntegratedNavigator", "IntegratedStrapdownNavigator", "integrated_state_layout"]
