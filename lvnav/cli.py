@@ -135,6 +135,7 @@ def _print_summary(s: dict) -> None:
 def _run(scenario, out: Path, quiet: bool) -> int:
     from lvnav.analysis.plots import (
         gps_visibility_figure,
+        integrated_navigation_figures,
         navigation_error_figures,
         save_figure,
         trajectory_figure,
@@ -172,6 +173,12 @@ def _run(scenario, out: Path, quiet: bool) -> int:
         for stem, fig in navigation_error_figures(result.navigation_error, result.events,
                                                   f"{title}, {scenario.navigation}", t_sep):
             save_figure(fig, out / stem)
+        if result.filter_status is not None and len(result.filter_status):
+            for stem, fig in integrated_navigation_figures(
+                    result.navigation_error, result.filter_status, result.gps_status,
+                    result.events, f"{title}, {scenario.navigation}", t_sep,
+                    scenario.integration):
+                save_figure(fig, out / stem)
     if result.gps_status is not None:
         visibility = gps_visibility(result)
         save_figure(gps_visibility_figure(visibility, result.events, title),

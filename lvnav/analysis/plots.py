@@ -113,3 +113,126 @@ def gps_visibility_figure(visibility, events, title: str):
     fig.suptitle(f"{title}: GPS visibility")
     fig.tight_layout()
     return fig
+
+
+def _separation_lines(ax, events, t_max_s: float) -> None:
+    """Dotted grey lines at the separation events up to ``t_max_s`` (as the figures above)."""
+    for ev in events:
+        if "separation" in ev.name and ev.t_s <= t_max_s:
+            ax.axvline(ev.t_s, color="grey", lw=0.6, ls=":")
+
+
+def _sigma_at(filter_status: np.ndarray, group: str, t: np.ndarray) -> np.ndarray:
+    """The filter's ``group`` sigmas (FILTER_STATUS) interpolated onto the times ``t``:
+    shape (len(t), group size); NaN outside the filter's time span and where a sigma is
+    not finite (np.interp carries the NaN of a neighbour, which leaves a gap)."""
+    from lvnav.navigation.integrated import FILTER_STATUS as fs
+
+    s = fs.slices[group]
+    out = np.full((len(t), s.stop - s.start), np.nan)
+    tf = filter_status[:, fs.index("t")]
+    rows = np.flatnonzero(np.isfinite(tf))
+    rows = rows[np.argsort(tf[rows], kind="stable")]
+    if rows.size == 0:
+        return out
+    for k in range(out.shape[1]):
+        out[:, k] = np.interp(t, tf[rows], filter_status[rows, s.start + k],
+                              left=np.nan, right=np.nan)
+    return out
+
+
+def _error_band_axes(ax, t, error, sigma, ylabel: str, band_label: str = "±3σ") -> None:
+    """One axes: the error against time and the filter's ±3σ as two dashed lines
+    (error first, then +3σ, then -3σ)."""
+    ax.plot(t, error, lw=1.2, label="error")
+    ax.plot(t, 3.0 * sigma, color="C3", lw=0.9, ls="--", label=band_label)
+    ax.plot(t, -3.0 * sigma, color="C3", lw=0.9, ls="--")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+
+
+def _position_error_figures(errors, filter_status, events, title, t_max_s, scheme):
+    """The X, Y, Z and radius errors with the filter's ±3σ (the radius with the Y sigma)."""
+    ne = msg.NAVIGATION_ERROR
+    t = errors[:, ne.index("t")]
+    keep = t <= t_max_s
+    sigma_p = _sigma_at(filter_status, "sigma_p_L", t[keep])
+    out = []
+    for stem, label, group, k in NAVIGATION_ERROR_FIGURES:
+        s = ne.slices[group]
+        axis = 1 if k is None else k  # the radius (about Y up): the vertical sigma
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        _error_band_axes(ax, t[keep], errors[keep, s.start + (k or 0)], sigma_p[:, axis],
+                         label, "±3σ" if k is not None else "±3σ (Y)")
+        _separation_lines(ax, events, t_max_s)
+        ax.set_xlabel("time from lift-off (s)")
+        ax.legend(loc="upper left")
+        ax.set_title(f"{title} ({scheme}): {label.split(' (')[0]}")
+        fig.tight_layout()
+        suffix = stem.removeprefix("navigation_error_")
+        out.append((f"navigation_error_{scheme}_{suffix}", fig))
+    return out
+
+
+def _velocity_error_figure(errors, filter_status, events, title, t_max_s, scheme):
+    """The three velocity error components in INCS with the filter's ±3σ, stacked."""
+    ne = msg.NAVIGATION_ERROR
+    t = errors[:, ne.index("t")]
+    keep = t <= t_max_s
+    sigma_v = _sigma_at(filter_status, "sigma_v_L", t[keep])
+    dv = errors[keep][:, ne.slices["dv_L"]]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for k, (ax, name) in enumerate(zip(axes, "XYZ", strict=True)):
+        _error_band_axes(ax, t[keep], dv[:, k], sigma_v[:, k], f"V{name} error in INCS (m/s)")
+        _separation_lines(ax, events, t_max_s)
+    axes[0].legend(loc="upper left")
+    axes[-1].set_xlabel("time from lift-off (s)")
+    fig.suptitle(f"{title} ({scheme}): velocity error")
+    fig.tight_layout()
+    return f"navigation_velocity_error_{scheme}", fig
+
+
+def _satellites_used_figure(filter_status, gps_status, events, title, t_max_s, scheme):
+    """Satellites the receiver used (step) and the filter's rejected measurements (cumulative,
+    on a second axis); only the rejections when ``gps_status`` is None."""
+    from lvnav.navigation.gps_solution_L import GPS_STATUS as gs
+    from lvnav.navigation.integrated import FILTER_STATUS as fs
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    rej_ax = ax
+    if gps_status is not None:
+        tg = gps_status[:, gs.index("t")]
+        g = np.isfinite(tg) & (tg <= t_max_s)
+        ax.step(tg[g], gps_status[g, gs.index("n_satellites")], where="post", lw=1.2,
+                label="satellites used")
+        ax.set_ylabel("satellites used")
+        rej_ax = ax.twinx()
+    tf = filter_status[:, fs.index("t")]
+    f = np.isfinite(tf) & (tf <= t_max_s)
+    rej_ax.step(tf[f], filter_status[f, fs.index("n_rejected_total")], where="post", lw=1.0,
+                color="C3", label="rejected measurements (total)")
+    rej_ax.set_ylabel("rejected measurements (total)")
+    _separation_lines(ax, events, t_max_s)
+    ax.set_xlabel("time from lift-off (s)")
+    ax.grid(True, alpha=0.3)
+    both = [ax] if rej_ax is ax else [ax, rej_ax]
+    handles = [h for a in both for h in a.get_legend_handles_labels()[0]]
+    ax.legend(handles=handles, loc="upper left")
+    ax.set_title(f"{title} ({scheme}): satellites used and rejected measurements")
+    fig.tight_layout()
+    return f"satellites_used_{scheme}", fig
+
+
+def integrated_navigation_figures(errors: np.ndarray, filter_status: np.ndarray,
+                                  gps_status: np.ndarray | None, events, title: str,
+                                  t_max_s: float, scheme: str):
+    """The seed paper's Fig. 6-9 for one integration ``scheme`` with the filter's own ±3σ
+    beside the actual error, up to ``t_max_s``: the X, Y, Z and radius position errors
+    (``NAVIGATION_ERROR`` rows; the radius band uses the Y sigma), the velocity errors, and
+    the satellites used with the rejected measurements. The sigmas (``FILTER_STATUS`` rows,
+    any time base) are interpolated onto the error times. Returns [(stem, figure)]."""
+    out = _position_error_figures(errors, filter_status, events, title, t_max_s, scheme)
+    out.append(_velocity_error_figure(errors, filter_status, events, title, t_max_s, scheme))
+    out.append(_satellites_used_figure(filter_status, gps_status, events, title, t_max_s,
+                                       scheme))
+    return out
