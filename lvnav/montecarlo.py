@@ -347,15 +347,18 @@ def campaign_summary(result: CampaignResult, fields: dict[str, Field] | None = N
         "missing_seeds": result.missing,
         "run_wall_time_s": statistics(r["wall_time_s"] for r in every),
         "statistics": stats,
-        "consistency": consistency(stats),
+        "consistency": consistency(stats, result.results),
     }
 
 
-def consistency(stats: dict) -> dict | None:
-    """The campaign's NEES test: the mean over the runs of each run's time-averaged NEES of
-    position and velocity against the two-sided 95 % chi-square bounds of a mean of n runs of
-    3 dof (:func:`lvnav.analysis.navigation_error.nees_bounds`), and the mean NIS per dof.
-    None when no run has a NEES."""
+def consistency(stats: dict, results: Iterable[dict] = ()) -> dict | None:
+    """The campaign's consistency tests. NEES: the mean over the runs of each run's
+    time-averaged NEES of position and velocity against the two-sided 95 % chi-square bounds of
+    a mean of n runs of 3 dof (:func:`lvnav.analysis.navigation_error.nees_bounds`). NIS: the
+    campaign's NIS per dof (every accepted measurement of every run: sum of NIS over sum of
+    dof) against the 95 % bounds of chi2(sum of dof) / sum of dof. None when no run has them."""
+    from scipy.stats import chi2
+
     from lvnav.analysis.navigation_error import nees_bounds
 
     out = {}
@@ -367,9 +370,16 @@ def consistency(stats: dict) -> dict | None:
         lo, hi = nees_bounds(3, st["n"])
         out[key] = {"anees": st["mean"], "runs": st["n"], "bounds_95": [lo, hi],
                     "inside": bool(lo <= st["mean"] <= hi)}
-    st = stats.get("navigation_nis_per_dof")
-    if st and st["n"]:
-        out["nis_per_dof_mean"] = st["mean"]
+    nis = dof = 0.0
+    for r in results:
+        ne = (r.get("summary") or {}).get("navigation_error") or {}
+        if "nis_mean" in ne and ne.get("nis_dof"):
+            nis += ne["nis_mean"] * ne["nis_dof"]
+            dof += ne["nis_dof"]
+    if dof > 0:
+        lo, hi = chi2.ppf(0.025, dof) / dof, chi2.ppf(0.975, dof) / dof
+        out["nis"] = {"per_dof": nis / dof, "dof": int(dof), "bounds_95": [lo, hi],
+                      "inside": bool(lo <= nis / dof <= hi)}
     return out or None
 
 

@@ -18,6 +18,9 @@ seed: 1
 # reference unit), "gsp" (the paper's gyro-stabilized platform) or "perfect" (the truth, to
 # check guidance alone).
 navigation: sins
+# The GPS/INS integration the navigation solution comes from: "none" (the INS alone),
+# "uncoupled", "loose", "loose_aggressive" or "tight" (the paper's section II).
+integration: none
 
 launch:
   epoch_utc: "2012-02-13T10:00:00Z"  # [TL] lift-off 10:00:00 UTC (07:00 local)
@@ -295,7 +298,7 @@ ins:
 # covers 13 February 2012 in the repository: the nominal 24-slot constellation, referenced to
 # the lift-off epoch, stands in for the day's constellation (a RINEX navigation file or a
 # YUMA/SEM almanac of the day goes in ephemeris_file). INS-only flights carry the receiver for
-# its visibility and its own solution; the integration schemes will fly on it.
+# its visibility and its own solution; an integration scheme (below) flies on it.
 gps:
   enabled: true
   ephemeris_file: ""
@@ -309,6 +312,7 @@ gps:
   elevation_mask_max_height_m: 10000.0  # ... below 10 km
   grazing_height_m: 100000.0        # lines of sight pass above the atmosphere's 100 km
   solution: kf                      # the receiver's own filter (the loose scheme's first)
+  faults: []                        # scripted outages, satellite limits, pseudorange steps
 
 rates:
   onboard_clock_hz: 100.0
