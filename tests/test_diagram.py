@@ -37,6 +37,36 @@ def test_an_integration_scheme_replaces_the_strapdown_navigator(vv01):
     assert "StrapdownNavigator" not in names and "StrapdownImu" in names
 
 
+def test_an_integration_scheme_replaces_the_platform_navigator(vv01):
+    s = copy.deepcopy(vv01)
+    s.navigation, s.integration = "gsp", "loose"
+    built = build_diagram(s)
+    names = _names(built)
+    assert "PlatformNavigator" not in names and "GyroStabilizedPlatform" in names
+    nav = built.diagram.GetSubsystemByName("IntegratedNavigator")
+    assert type(nav).__name__ == "IntegratedPlatformNavigator"
+    assert nav.GetInputPort("platform_measurement").size() == 6
+
+
+def test_gps_faults_put_the_injector_before_every_user_of_the_receiver(vv01):
+    from lvnav.sensors.gps_faults import GpsFault
+
+    s = copy.deepcopy(vv01)
+    s.integration = "tight"
+    s.gps.faults = [GpsFault("outage", 100.0, 130.0)]
+    built = build_diagram(s)
+    assert "GpsFaultInjector" in _names(built)
+    inj = built.diagram.GetSubsystemByName("GpsFaultInjector")
+    assert inj.faults == (GpsFault("outage", 100.0, 130.0),)
+    for consumer, port in (("GpsNavigator", "observables"),
+                           ("IntegratedNavigator", "gps_observables")):
+        sys_ = built.diagram.GetSubsystemByName(consumer)
+        src = built.diagram.connection_map()[(sys_, sys_.GetInputPort(port).get_index())]
+        assert src[0].get_name() == "GpsFaultInjector"
+    src = built.diagram.connection_map()[(inj, inj.GetInputPort("observables").get_index())]
+    assert src[0].get_name() == "GpsReceiver"
+
+
 @pytest.mark.parametrize("navigation", sorted(NAVIGATION_SYSTEMS))
 def test_closed_loop_systems_are_named_as_in_the_design(vv01, navigation):
     s = copy.deepcopy(vv01)
