@@ -44,8 +44,9 @@ d(dv)/dt = ... - db_a, d(phi)/dt = +db_g. (A platform gyro bias b turns the plat
 through its servo loop: the drift rate is the negative of the gyro bias, hence the sign change
 against the strapdown's -R_LB.)
 
-Not modelled: the scale-factor, misalignment and g-sensitivity errors of the grades, the lever
-arm of the antenna, J2 in G. A filter facing them needs a larger Q (or more states).
+Not modelled as states: the scale-factor, misalignment and g-sensitivity errors of the grades
+(the accelerometers' gain errors add to the velocity noise through the specific force:
+``ProcessNoise.accel_gain_sigma``), the lever arm of the antenna, J2 in G.
 
 Discretization over a step dt (:func:`discretize`): Phi = I + F dt + F^2 dt^2 / 2 (error
 O(dt^3)) and the Taylor expansion of the Van Loan integral Q = int_0^dt Phi(s) Qc Phi(s)^T ds to

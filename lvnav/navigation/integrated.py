@@ -6,7 +6,7 @@ One ``LeafSystem``, :class:`IntegratedStrapdownNavigator`, runs at the IMU rate:
 mechanization of :mod:`lvnav.navigation.strapdown` on bias-compensated increments, the error-state
 EKF of :mod:`lvnav.navigation.ekf` (time update every N samples, measurement update at the GPS
 epochs) and the closed-loop feedback of the estimated errors into the INS solution. Everything it
-needs to continue lives in one flat discrete state vector (``INTEGRATED_STATE``): the INS
+needs to continue lives in one flat discrete state vector (``state_layout``): the INS
 solution, the previous sample's increments, the fed-back bias estimates, the error state and its
 full covariance, the covariance step's accumulators and the bookkeeping of the GPS epochs, so a
 context copied and re-run gives the same answer bit for bit.
@@ -74,7 +74,7 @@ from lvnav.navigation.strapdown import (
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 
 SCHEMES = ("uncoupled", "loose", "loose_aggressive", "tight")
-"""The integration schemes of :class:`IntegratedStrapdownNavigator`."""
+"""The integration schemes of an :class:`IntegratedNavigator`."""
 
 
 STRAPDOWN_FIELDS = (
@@ -128,10 +128,6 @@ def integrated_state_layout(n_states: int, n_slots: int = 0,
     ])
 
 
-INTEGRATED_STATE = integrated_state_layout(ekf.N_TIGHT)
-"""The layout of the strapdown tight scheme without measurement-error states, for reference;
-each navigator's own is :attr:`IntegratedNavigator.state_layout`."""
-
 FILTER_STATUS = msg.VectorLayout(
     "IntegratedFilterStatus",
     [
@@ -149,8 +145,8 @@ FILTER_STATUS = msg.VectorLayout(
         ("nis_dof", 1, "1"),  # their degrees of freedom: nis_sum / nis_dof ~ 1 if consistent
     ],
 )
-"""The filter's status for logs: the ``filter_status`` port of
-:class:`IntegratedStrapdownNavigator`."""
+"""The filter's status for logs: the ``filter_status`` port of an :class:`IntegratedNavigator`
+(strapdown or platform)."""
 
 
 def _slices(layout):
@@ -739,8 +735,9 @@ class IntegratedStrapdownNavigator(IntegratedNavigator):
     The filter's options (keyword arguments) are those of :class:`IntegratedNavigator`.
 
     Assumptions and limitations: S = B, no lever arm between the IMU and the antenna; the
-    15/17-state error model of :mod:`lvnav.navigation.ekf` (no scale factor, misalignment or
-    g-sensitivity states: their effect must be covered by Q); J2 neglected in the error
+    error model of :mod:`lvnav.navigation.ekf` (no scale-factor, misalignment or
+    g-sensitivity states: the accelerometers' gain errors enter Q through the specific force,
+    the gyros' are not covered); J2 neglected in the error
     dynamics' gravity gradient; the mechanization at every IMU sample (no 1 Hz option); no
     pad vertical aiding (a long pad hold without GPS diverges vertically); an epoch off the
     IMU grid by more than half a period is ignored.
@@ -816,5 +813,5 @@ class IntegratedStrapdownNavigator(IntegratedNavigator):
 
 
 
-__all__ = ["FILTER_STATUS", "INTEGRATED_STATE", "SCHEMES", "STRAPDOWN_FIELDS",
+__all__ = ["FILTER_STATUS", "SCHEMES", "STRAPDOWN_FIELDS",
            "IntegratedNavigator", "IntegratedStrapdownNavigator", "integrated_state_layout"]

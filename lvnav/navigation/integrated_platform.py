@@ -38,7 +38,7 @@ PLATFORM_FIELDS = (("gsp", NAVIGATOR_STATE.size, "mixed"),)
 """The platform mechanization's own field of the integrated navigator's state: the whole
 ``PlatformNavigator`` state (layout ``NAVIGATOR_STATE``)."""
 
-_GSP = {name: s for name, s in NAVIGATOR_STATE.slices.items()}
+_GSP = dict(NAVIGATOR_STATE.slices)
 _I_T = NAVIGATOR_STATE.index("t")
 _I_T_CYCLE = NAVIGATOR_STATE.index("t_cycle")
 
