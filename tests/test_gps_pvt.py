@@ -18,6 +18,7 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from scipy.stats import chi2
 from test_gps_data import gnss_path
 
 from lvnav import messages as msg
@@ -166,6 +167,32 @@ def test_static_receiver_error_consistent_with_dop(constellation):
     assert 0.7 < math.sqrt(np.mean(trace)) / np.mean(np.array(pdop) * np.array(sigma)) < 1.1
 
 
+@pytest.mark.parametrize("model_sigma", [0.5, 0.0])
+def test_fix_covariance_covers_the_atmosphere_models_errors(constellation, model_sigma):
+    """Reference: the chi-square bound of the average NEES over 200 independent receivers
+    (Bar-Shalom, Li and Kirubarajan 2001, section 5.4.2: 200 times it is chi-square with 600
+    dof). Each receiver on the pad draws its own errors of the broadcast ionosphere and
+    troposphere models (k_I of sigma 0.5, k_T of 0.05, the receiver model's defaults) and its
+    thermal noise. With the models' sigmas in the weights the fix's covariance covers the
+    errors: the average is below the upper bound (below 3, too: k_I is common to all
+    satellites, and most of it goes into the clock, which the per-satellite sigmas do not
+    know). Without them (0) the same check fails."""
+    params = dataclasses.replace(NO_ERRORS, ionosphere=True, troposphere=True, noise=True)
+    p = geodetic_to_ecef(*KOUROU)
+    nees = []
+    for seed in range(200):
+        (obs, _), = _epochs(constellation, params, [0.0], [p], [np.zeros(3)], seed=seed)
+        s = least_squares_pvt(obs, iono_model_sigma=model_sigma,
+                              tropo_model_sigma=0.1 * model_sigma).solution
+        e = s.p_E - p
+        nees.append(e @ np.linalg.solve(s.covariance[:3, :3], e))
+    upper = chi2.ppf(0.975, 600) / 200
+    if model_sigma > 0.0:
+        assert np.mean(nees) < upper
+    else:
+        assert np.mean(nees) > upper
+
+
 def _constant_velocity(constellation, n, v, params=NOISE_ONLY, seed=11):
     p0 = geodetic_to_ecef(KOUROU[0], KOUROU[1], 10e3)
     t = np.arange(n, dtype=float)
@@ -258,7 +285,9 @@ def test_navigator_system_equals_the_functions(constellation, mode):
         sim.AdvanceTo(k + 0.5)
         got = nav.get_output_port().Eval(nav.GetMyContextFromRoot(sim.get_context()))
         if mode == "ls":
-            ref = least_squares_pvt(obs, x0, ure_sigma_m=1.0).solution
+            ref = least_squares_pvt(obs, x0, ure_sigma_m=1.0,
+                                    iono_model_sigma=kf.iono_model_sigma,
+                                    tropo_model_sigma=kf.tropo_model_sigma).solution
             x0 = state_of(ref)
         else:
             ref = kf.step(obs)

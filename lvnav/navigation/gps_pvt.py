@@ -19,9 +19,10 @@ inertial velocity in E at reception, I the broadcast Klobuchar delay scaled by t
 height factor and T the Saastamoinen delay at the estimated position (each optional). The
 pseudorange-rate partials with respect to position (about 2e-4 (m/s)/m) are neglected.
 
-Covariance and DOPs: the pseudorange weights are 1 / (sigma_thermal^2 + URE^2), with the
-thermal sigma the receiver reports from C/N0 and URE a budget for the rest (ephemeris, clock,
-atmosphere residuals, multipath); the DOPs are the unit-weight ones of the geometry used,
+Covariance and DOPs: the pseudorange weights are 1 / (sigma_thermal^2 + URE^2 + (s_I I)^2 +
+(s_T T)^2), with the thermal sigma the receiver reports from C/N0, URE a budget for the signal
+in space (broadcast orbits and clocks) and multipath, and s_I, s_T the relative errors of the
+broadcast ionosphere and troposphere models times the delays they predict; the DOPs are the unit-weight ones of the geometry used,
 position in the local ENU frame.
 
 Imports: only the GPS user algorithms of :mod:`lvnav.sensors.gps` (IS-GPS-200 constants, the
@@ -152,9 +153,16 @@ def predicted_measurements(obs, x, iono_m=0.0, tropo_m=0.0, iono_rate_m_s=0.0,
     return P_hat, Pdot_hat, H_P, H_D, g.u
 
 
-def _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s):
-    s_p = np.sqrt(np.asarray(obs.sigma_pseudorange_m, dtype=float) ** 2 + ure_sigma_m**2)
-    s_d = np.sqrt(np.asarray(obs.sigma_rate_m_s, dtype=float) ** 2 + rate_sigma_floor_m_s**2)
+def _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s, model_sigmas=(0.0, 0.0), iono=0.0,
+            tropo=0.0, iono_rate=0.0, tropo_rate=0.0):
+    """The pseudorange and rate sigmas (m, m/s, each (n,)): thermal, URE (rate floor) and the
+    atmosphere models' residuals, model_sigmas = (sigma k_I, sigma k_T) times each modelled
+    delay (and its rate), all in quadrature."""
+    k_i, k_t = model_sigmas
+    s_p = np.sqrt(np.asarray(obs.sigma_pseudorange_m, dtype=float) ** 2 + ure_sigma_m**2
+                  + (k_i * np.asarray(iono)) ** 2 + (k_t * np.asarray(tropo)) ** 2)
+    s_d = np.sqrt(np.asarray(obs.sigma_rate_m_s, dtype=float) ** 2 + rate_sigma_floor_m_s**2
+                  + (k_i * np.asarray(iono_rate)) ** 2 + (k_t * np.asarray(tropo_rate)) ** 2)
     return s_p, s_d
 
 
@@ -196,7 +204,7 @@ def _invalid(obs, x=None, source="gps_ls"):
 
 
 def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor_m_s=0.0,
-                      weighted=True, correct_ionosphere=True, correct_troposphere=True,
+                      iono_model_sigma=0.0, tropo_model_sigma=0.0, weighted=True, correct_ionosphere=True, correct_troposphere=True,
                       max_iterations=12, tolerance_m=1e-4) -> PvtResult:
     """Position, velocity and clock from one epoch by iterative (Gauss-Newton) least squares.
 
@@ -212,6 +220,8 @@ def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor
         x0: initial state (8,) or position (3,); default zeros.
         ure_sigma_m: user range error added (in quadrature) to each thermal sigma, m.
         rate_sigma_floor_m_s: added in quadrature to each rate sigma, m/s.
+        iono_model_sigma, tropo_model_sigma: the broadcast models' relative errors (sigma of
+            k_I and k_T): each modelled delay times its sigma is added in quadrature too.
         weighted: weight by 1 / sigma^2 (True) or use unit weights (False: the covariance is
             then the unit-weight (G^T G)^-1, i.e. the DOP matrix, not scaled by any sigma).
         correct_ionosphere, correct_troposphere: apply the broadcast models
@@ -231,9 +241,8 @@ def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor
         return PvtResult(_invalid(obs, x), np.zeros(n), np.zeros(n), 0, False)
     rho = np.asarray(obs.pseudorange_m, dtype=float)
     rate = np.asarray(obs.pseudorange_rate_m_s, dtype=float)
-    s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s)
-    w_p = 1.0 / s_p if weighted else np.ones(n)
-    w_d = 1.0 / s_d if weighted else np.ones(n)
+    models = (iono_model_sigma, tropo_model_sigma)
+    w_p = np.ones(n)
     cols_p = [0, 1, 2, _B]
     converged = False
     iono = tropo = np.zeros(n)
@@ -242,6 +251,8 @@ def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor
         iterations += 1
         iono, tropo = atmospheric_corrections(obs, x[_P], correct_ionosphere,
                                               correct_troposphere)
+        if weighted:  # the models' residuals grow with the delays at the current estimate
+            w_p = 1.0 / _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s, models, iono, tropo)[0]
         P_hat, _, H_P, _, _ = predicted_measurements(obs, x, iono, tropo)
         A = H_P[:, cols_p] * w_p[:, None]
         dx, *_ = np.linalg.lstsq(A, (rho - P_hat) * w_p, rcond=None)
@@ -251,6 +262,8 @@ def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor
             break
     P_hat, Pdot_hat, H_P, H_D, _ = predicted_measurements(obs, x, iono, tropo)
     cols_d = [3, 4, 5, _D]
+    w_d = (1.0 / _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s, models, iono, tropo)[1]
+           if weighted else np.ones(n))
     A_d = H_D[:, cols_d] * w_d[:, None]
     # Pdot_hat is linear in (v, d): solve for them from the prediction at the current ones;
     # then again with the modelled delays' rates, which need the velocity
@@ -262,6 +275,11 @@ def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor
         d_iono, d_tropo = atmospheric_rates(obs, x[_P], x[_V], correct_ionosphere,
                                             correct_troposphere)
     P_hat, Pdot_hat, _, _, _ = predicted_measurements(obs, x, iono, tropo, d_iono, d_tropo)
+    if weighted:
+        s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s, models, iono, tropo,
+                           d_iono, d_tropo)
+        w_p, w_d = 1.0 / s_p, 1.0 / s_d
+        A_d = H_D[:, cols_d] * w_d[:, None]
     cov = np.zeros((N_STATES, N_STATES))
     try:
         A = H_P[:, cols_p] * w_p[:, None]
@@ -318,9 +336,12 @@ def kf_predict(x, P, dt_s, acceleration_psd_m2_s3, clock_h0, clock_h_minus2, a_E
     return x_new, 0.5 * (P_new + P_new.T)
 
 
-def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, gate_sigma=None,
-              correct_ionosphere=True, correct_troposphere=True):
+def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_model_sigma=0.5,
+              tropo_model_sigma=0.05, gate_sigma=None, correct_ionosphere=True,
+              correct_troposphere=True):
     """Extended Kalman update with the pseudoranges and rates of one epoch (Joseph form).
+    The measurement sigmas are ``_sigmas``'s: thermal, URE and the atmosphere models' residuals
+    (the model sigmas times the modelled delays and their rates).
 
     Returns (x, P, n_used): with ``gate_sigma``, a measurement whose innovation exceeds
     gate_sigma times its predicted sigma is rejected (its satellite's range and rate both).
@@ -332,7 +353,8 @@ def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, gate_sig
     d_iono, d_tropo = atmospheric_rates(obs, x[_P], x[_V], correct_ionosphere,
                                         correct_troposphere)
     P_hat, Pdot_hat, H_P, H_D, _ = predicted_measurements(obs, x, iono, tropo, d_iono, d_tropo)
-    s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s)
+    s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s,
+                       (iono_model_sigma, tropo_model_sigma), iono, tropo, d_iono, d_tropo)
     y = np.concatenate([np.asarray(obs.pseudorange_m) - P_hat,
                         np.asarray(obs.pseudorange_rate_m_s) - Pdot_hat])
     H = np.vstack([H_P, H_D])
@@ -371,13 +393,21 @@ class GpsPvtFilter:
     def __init__(self, acceleration_psd_m2_s3: float = 100.0, clock_h0: float = TCXO.h0,
                  clock_h_minus2: float = TCXO.h_minus2, ure_sigma_m: float = 1.0,
                  rate_sigma_floor_m_s: float = 0.02, gate_sigma: float | None = None,
-                 correct_ionosphere: bool = True, correct_troposphere: bool = True):
+                 correct_ionosphere: bool = True, correct_troposphere: bool = True,
+                 iono_model_sigma: float = 0.5, tropo_model_sigma: float = 0.05):
         """
         Args:
             acceleration_psd_m2_s3: q_a, the white acceleration's PSD per axis, m^2/s^3.
             clock_h0, clock_h_minus2: the receiver oscillator's Allan parameters (s, 1/s).
-            ure_sigma_m: user range error budget added to the thermal sigmas, m.
+            ure_sigma_m: user range error budget added to the thermal sigmas, m (the signal
+                in space: the broadcast orbits and clocks, about 1 m).
             rate_sigma_floor_m_s: added to the rate sigmas, m/s.
+            iono_model_sigma, tropo_model_sigma: the relative errors of the broadcast
+                ionosphere (Klobuchar corrects about half of the delay: 0.5) and of the
+                troposphere model (0.05); each modelled delay times its sigma joins the
+                pseudorange's sigma (and its rate the rate's), so the fix's covariance covers
+                the atmosphere's residuals. They are common to all satellites and constant in
+                time; a white sigma per measurement is the receiver's approximation.
             gate_sigma: innovation gate (None: no gating).
             correct_ionosphere, correct_troposphere: apply the broadcast delay models.
         """
@@ -389,6 +419,8 @@ class GpsPvtFilter:
         self.gate_sigma = gate_sigma
         self.correct_ionosphere = bool(correct_ionosphere)
         self.correct_troposphere = bool(correct_troposphere)
+        self.iono_model_sigma = float(iono_model_sigma)
+        self.tropo_model_sigma = float(tropo_model_sigma)
         self.reset()
 
     def reset(self):
@@ -419,8 +451,9 @@ class GpsPvtFilter:
         """Update with one epoch (at the filter's time); returns the satellites used."""
         self.x, self.P, self.n_used = kf_update(
             self.x, self.P, observables, ure_sigma_m=self.ure_sigma_m,
-            rate_sigma_floor_m_s=self.rate_sigma_floor_m_s, gate_sigma=self.gate_sigma,
-            correct_ionosphere=self.correct_ionosphere,
+            rate_sigma_floor_m_s=self.rate_sigma_floor_m_s,
+            iono_model_sigma=self.iono_model_sigma, tropo_model_sigma=self.tropo_model_sigma,
+            gate_sigma=self.gate_sigma, correct_ionosphere=self.correct_ionosphere,
             correct_troposphere=self.correct_troposphere)
         self.dops = geometry_dops(observables, self.x[_P])
         return self.n_used
@@ -431,6 +464,8 @@ class GpsPvtFilter:
         if not self.initialized:
             result = least_squares_pvt(obs, ure_sigma_m=self.ure_sigma_m,
                                        rate_sigma_floor_m_s=self.rate_sigma_floor_m_s,
+                                       iono_model_sigma=self.iono_model_sigma,
+                                       tropo_model_sigma=self.tropo_model_sigma,
                                        correct_ionosphere=self.correct_ionosphere,
                                        correct_troposphere=self.correct_troposphere)
             if not result.solution.valid:
@@ -519,7 +554,9 @@ class GpsNavigator(LeafSystem):
             raise ValueError(f"period_s must be > 0, got {period_s}")
         self._mode = mode
         self._template = GpsPvtFilter() if pvt_filter is None else pvt_filter
-        self._ls = dict(ure_sigma_m=ure_sigma_m, correct_ionosphere=correct_ionosphere,
+        self._ls = dict(ure_sigma_m=ure_sigma_m, iono_model_sigma=self._template.iono_model_sigma,
+                        tropo_model_sigma=self._template.tropo_model_sigma,
+                        correct_ionosphere=correct_ionosphere,
                         correct_troposphere=correct_troposphere)
         x0 = np.zeros(NAVIGATOR_STATE_SIZE)
         x0[_S_T] = np.nan
@@ -540,7 +577,8 @@ class GpsNavigator(LeafSystem):
         f = self._template
         kf = GpsPvtFilter(f.acceleration_psd_m2_s3, f.clock_h0, f.clock_h_minus2,
                           f.ure_sigma_m, f.rate_sigma_floor_m_s, f.gate_sigma,
-                          f.correct_ionosphere, f.correct_troposphere)
+                          f.correct_ionosphere, f.correct_troposphere, f.iono_model_sigma,
+                          f.tropo_model_sigma)
         if s[_S_VALID] > 0.5:
             kf.initialize(s[_S_T], s[_S_X], s[_S_P].reshape(8, 8))
         return kf
