@@ -123,6 +123,44 @@ def test_discretize_accepts_a_full_qc_matrix():
     assert np.allclose(a[0], b[0]) and np.allclose(a[1], b[1], rtol=1e-13, atol=0.0)
 
 
+def test_augmented_propagation_with_coupled_states_matches_van_loan():
+    """Reference: Van Loan's exact (Phi, Q) of the whole continuous system: the 17 core states,
+    three Gauss-Markov measurement-error states (T 100 s, sigma 2 m) and three random constants
+    k that drive the attitude error as the gyros' g-sensitivity does (d(phi)/dt = -R_LB k f_x).
+    propagate_augmented's P agrees to its discretization order (Phi and Gamma to dt^2: 4e-7
+    relative at 0.1 s), the Gauss-Markov states' noise included; without the coupling the
+    attitude-k cross-covariance it builds is missing and the check fails by orders."""
+    F, q, noise = _flight_dynamics()
+    c = ekf.N_TIGHT
+    R_LB = rotmat_from_pitch_yaw_roll(1.2, 0.05, 0.3)
+    f_x, T, sigma, s_k = 36.0, 100.0, 2.0, 5e-6
+    F_ca = np.zeros((c, 3))
+    F_ca[ekf.PHI] = -R_LB * f_x
+    n = c + 6
+    F_full = np.zeros((n, n))
+    F_full[:c, :c] = F
+    F_full[:c, c + 3:] = F_ca
+    F_full[c:c + 3, c:c + 3] = -np.eye(3) / T
+    q_full = np.concatenate([q, np.full(3, 2.0 * sigma**2 / T), np.zeros(3)])
+    rng = np.random.default_rng(7)
+    A = rng.standard_normal((n, n)) * np.concatenate([np.sqrt(np.diag(ekf.initial_covariance(
+        5.0, 0.1, 1e-3, 1e-3, 5e-6, 30.0, 0.3))), [sigma] * 3, [s_k] * 3])
+    P0 = A.T @ A / n + np.diag(np.concatenate([np.full(c, 1e-12), [sigma**2] * 3, [s_k**2] * 3]))
+    dt = 0.1
+    Phi, Q = ekf.van_loan(F_full, q_full, dt)
+    ref = Phi @ P0 @ Phi.T + Q
+    decay, q_aug = ekf.gauss_markov_step(dt, [T] * 3 + [math.inf] * 3, [sigma] * 3 + [s_k] * 3)
+    r_L = ekf.geocentric_L(FRAME, [2e4, 6e4, 1e3])
+    f_L = np.array([8.0, 35.0, -2.0])
+    scale = np.sqrt(np.outer(np.diag(ref), np.diag(ref)))
+    _, got = ekf.propagate_augmented(np.zeros(n), P0, c, decay, q_aug, f_L, R_LB, r_L, dt,
+                                     noise, coupling=(3, F_ca))
+    assert np.max(np.abs(got - ref) / scale) < 1e-5
+    _, uncoupled = ekf.propagate_augmented(np.zeros(n), P0, c, decay, q_aug, f_L, R_LB, r_L,
+                                           dt, noise)
+    assert np.max(np.abs(uncoupled - ref) / scale) > 1e-2
+
+
 # --- the signs of F ---------------------------------------------------------------------
 
 

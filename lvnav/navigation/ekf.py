@@ -44,9 +44,11 @@ d(dv)/dt = ... - db_a, d(phi)/dt = +db_g. (A platform gyro bias b turns the plat
 through its servo loop: the drift rate is the negative of the gyro bias, hence the sign change
 against the strapdown's -R_LB.)
 
-Not modelled as states: the scale-factor, misalignment and g-sensitivity errors of the grades
-(the accelerometers' gain errors add to the velocity noise through the specific force:
-``ProcessNoise.accel_gain_sigma``), the lever arm of the antenna, J2 in G.
+Not modelled as core states: the scale-factor, misalignment and g-sensitivity errors of the
+grades (the accelerometers' gain errors add to the velocity noise through the specific force:
+``ProcessNoise.accel_gain_sigma``; the strapdown navigator adds the gyros' g-sensitivity to the
+thrust axis as three augmented states, :func:`propagate_augmented`'s ``coupling``), the lever
+arm of the antenna, J2 in G.
 
 Discretization over a step dt (:func:`discretize`): Phi = I + F dt + F^2 dt^2 / 2 (error
 O(dt^3)) and the Taylor expansion of the Van Loan integral Q = int_0^dt Phi(s) Qc Phi(s)^T ds to
@@ -469,14 +471,19 @@ def gauss_markov_step(dt_s: float, time_s, sigma):
 
 
 def propagate_augmented(x, P, n_core: int, decay, q_aug, f_L, R_LB, r_L, dt_s: float,
-                        noise: ProcessNoise, platform: bool = False):
+                        noise: ProcessNoise, platform: bool = False, coupling=None):
     """The time update of a state made of the core error state (the first ``n_core``: 15, or
-    17 with the clock) and k measurement-error states that evolve alone (first-order
-    Gauss-Markov, :func:`gauss_markov_step`: x_a = decay x_a + w, Q_a = diag(q_aug)).
+    17 with the clock) and k augmented states: first-order Gauss-Markov states that evolve alone
+    (:func:`gauss_markov_step`: x_a = decay x_a + w, Q_a = diag(q_aug)), some of which may drive
+    the core.
 
-    The core goes through :func:`error_dynamics` and :func:`discretize`; with the block-diagonal
-    transition diag(Phi, decay) the blocks are P_cc = Phi P_cc Phi^T + Q, P_ca = Phi P_ca
-    diag(decay), P_aa = diag(decay) P_aa diag(decay) + diag(q_aug).
+    The core goes through :func:`error_dynamics` and :func:`discretize`. ``coupling`` is None or
+    (j, F_ca): augmented states j .. j + m - 1 (random constants: decay 1, no noise) enter the
+    core's dynamics as d(x_c)/dt = F x_c + F_ca x_a,j (F_ca (n_core, m), held over the step),
+    as the gyros' g-sensitivity enters the attitude error. Their transition block is
+    Gamma = F_ca dt + F F_ca dt^2 / 2 (the same order as Phi). With T = [Phi, Gamma] the rows of
+    the core: P_cc = T P T^T + Q, P_ca = (T P_a) diag(decay), and P_aa = diag(decay) P_aa
+    diag(decay) + diag(q_aug).
 
     Returns:
         (x, P) at the step's end, P symmetrized.
@@ -487,15 +494,24 @@ def propagate_augmented(x, P, n_core: int, decay, q_aug, f_L, R_LB, r_L, dt_s: f
     F = error_dynamics(f_L, R_LB, r_L, noise, c, platform)
     Phi, Q = discretize(F, _psd_at(noise, c, f_L), dt_s)
     a = np.asarray(decay, dtype=float)
+    T = np.zeros((c, P.shape[0]))
+    T[:, :c] = Phi
+    if coupling is not None:
+        j, F_ca = coupling
+        F_ca = np.asarray(F_ca, dtype=float)
+        m = F_ca.shape[1]
+        T[:, c + j:c + j + m] = F_ca * dt_s + F.dot(F_ca) * (0.5 * dt_s * dt_s)
     out = np.empty_like(P)
-    out[:c, :c] = Phi.dot(P[:c, :c]).dot(Phi.T) + Q
-    out[:c, c:] = Phi.dot(P[:c, c:]) * a
+    TP = T.dot(P)
+    out[:c, :c] = TP.dot(T.T) + Q
+    out[:c, c:] = TP[:, c:] * a
     out[c:, :c] = out[:c, c:].T
     out[c:, c:] = P[c:, c:] * np.outer(a, a)
-    out[c:, c:].ravel()[::a.size + 1] += q_aug
+    d = np.arange(c, P.shape[0])
+    out[d, d] += q_aug  # (a strided view's ravel() would be a copy: index the diagonal)
     out += out.T
     out *= 0.5
-    return np.concatenate([Phi.dot(x[:c]), a * x[c:]]), out
+    return np.concatenate([T.dot(x), a * x[c:]]), out
 
 
 def propagate_bias_estimates(b_a, b_g, dt_s: float, noise: ProcessNoise):
