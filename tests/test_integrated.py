@@ -467,3 +467,90 @@ def test_platform_variant_within_its_covariance_and_far_below_the_free_gsp(truth
     across = DRIFT - (DRIFT @ f_hat) * f_hat
     err = (b_d - DRIFT) - ((b_d - DRIFT) @ f_hat) * f_hat
     assert np.linalg.norm(err) < 0.3 * np.linalg.norm(across)
+
+
+# --- the gyros' g-sensitivity: a thrust that changes, then a coast ---------------------------
+
+G_SENS = 5.0 * DEG_PER_H_IN_RAD_S / 9.80665  # (rad/s) / (m/s^2): 5 deg/h/g
+K_G = np.array([0.8, -1.0, 0.6]) * G_SENS  # the true drift per unit X_B specific force
+T_BURN, T_COAST_END = 120.0, 520.0
+
+
+def _thrust(t):
+    """Specific force in L: two thrust levels, then a coast (free fall)."""
+    return F_L if t < 60.0 else (0.5 * F_L if t < T_BURN else np.zeros(3))
+
+
+class StagedTruth(Truth):
+    """As Truth, with the specific force of ``_thrust`` held over each step at its midpoint."""
+
+    def __init__(self, t_end=T_COAST_END):
+        n = round(t_end / H) + 2
+        p = np.zeros((n, 3))
+        v = np.zeros((n, 3))
+        p[0], v[0] = ONBOARD.pad_state_L(0.0)
+        for k in range(n - 1):
+            t = k * H
+            f = _thrust(t + 0.5 * H)
+
+            def acc(pp, tt, f=f):
+                return f + np.array(ONBOARD.gravity_L_xyz(pp[0], pp[1], pp[2], tt))
+
+            x, u = p[k], v[k]
+            a1 = acc(x, t)
+            a2 = acc(x + 0.5 * H * u, t + 0.5 * H)
+            a3 = acc(x + 0.5 * H * u + 0.25 * H * H * a1, t + 0.5 * H)
+            a4 = acc(x + H * u + 0.5 * H * H * a2, t + H)
+            p[k + 1] = x + H * u + H * H / 6.0 * (a1 + a2 + a3)
+            v[k + 1] = u + H / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+        self.p, self.v = p, v
+
+
+class StagedImuSource(ImuSource):
+    """ImuSource of StagedTruth, whose gyros drift by K_G times the X_B velocity increment
+    (the first column of the g-sensitivity matrix G_g of lvnav.sensors.inertial_errors)."""
+
+    def _update(self, context, state):
+        k = round(context.get_time() / H)
+        if k == 0:
+            return
+        rng = np.random.default_rng([self._seed, k])
+        w = rng.standard_normal(6)
+        dv_true = R_LB.T @ _thrust((k - 0.5) * H) * H
+        dv = dv_true + B_A * H + ACCEL.vrw_si * math.sqrt(H) * w[:3]
+        dth = B_G * H + K_G * dv_true[0] + GYRO.arw_si * math.sqrt(H) * w[3:]
+        state.get_mutable_discrete_state(self._x).SetFromVector(np.concatenate([dv, dth]))
+
+
+@pytest.mark.parametrize("g_sensitivity_sigma", [G_SENS, 0.0])
+def test_g_sensitivity_states_keep_the_attitude_consistent_through_a_coast(g_sensitivity_sigma):
+    """Reference: the filter's own attitude covariance after a 400 s coast that follows two
+    thrust levels (NEES of phi against chi2(0.999, 3)), and the true g-sensitive drift. With
+    the three k_g states the two levels separate b_g from k_g across the thrust, and the
+    coast's attitude error stays inside the covariance; without them (sigma 0) the bias states
+    learn b_g + k_g f_x, which is wrong once the thrust stops, and the same check fails."""
+    truth = StagedTruth()
+    b = DiagramBuilder()
+    imu = b.AddSystem(StagedImuSource())
+    p0, v0, q0 = _initial()
+    nav = b.AddSystem(IntegratedStrapdownNavigator(
+        ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0, q0, 0.0, period_s=H,
+        g_sensitivity_sigma=g_sensitivity_sigma))
+    src = b.AddSystem(FixSource(truth))
+    b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
+    b.Connect(src.get_output_port(), nav.GetInputPort("gps_solution"))
+    sim = Simulator(b.Build())
+    sim.AdvanceTo(T_COAST_END)
+    ctx = nav.GetMyContextFromRoot(sim.get_context())
+    sol = nav.GetOutputPort("nav_solution").Eval(ctx)
+    R_ins = quat_to_rotmat(np.asarray(sol.q_LB))
+    E = R_LB @ R_ins.T  # exp([phi x]), phi small
+    phi = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    P_phi = nav.covariance(ctx)[ekf.PHI, ekf.PHI]
+    nees = phi @ np.linalg.solve(P_phi, phi)
+    if g_sensitivity_sigma > 0.0:
+        assert nav.n_states == 21
+        assert nees < chi2.ppf(0.999, 3)
+    else:
+        assert nav.n_states == 18
+        assert nees > chi2.ppf(0.999, 3)

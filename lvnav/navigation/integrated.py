@@ -101,6 +101,7 @@ def integrated_state_layout(n_states: int, n_slots: int = 0,
         ("v_prev_L", 3, "m/s"),
         ("b_a_B", 3, "m/s^2"),  # accelerometer bias estimate fed back so far
         ("b_g_B", 3, "rad/s"),  # gyro bias estimate fed back so far
+        ("k_g_B", 3, "rad/m"),  # gyro g-sensitivity to the X_B specific force fed back so far
         ("x", n_states, "SI"),  # error state (ekf ordering, then the measurement-error states)
         ("P", n_states * n_states, "SI"),  # its covariance, row-major
         ("t_cov", 1, "s"),  # start of the current covariance step
@@ -191,6 +192,12 @@ class IntegratedNavigator(LeafSystem):
       errors (about 1 m and half the broadcast ionosphere's metres of range, times a PDOP near
       2), which persist for the satellites' ephemeris age (hours) and change as satellites
       come and go (tens of minutes).
+    - g_sensitivity_sigma: strapdown, estimating schemes: the 1-sigma of each gyro's drift per
+      unit specific force along X_B, (rad/s) / (m/s^2) (0: no states). Three random-constant
+      states k_g: the drift G_g f_B of the gyros is k_g f_x for a thrust along X_B (the other
+      columns of G_g, times the small lateral specific force, are neglected); without them a
+      thrust phase teaches the bias states b_g + k_g f_x, which is wrong by k_g f_x in the
+      coasts that follow.
     """
 
     def __init__(self, onboard: OnboardModel, frame: LaunchFrame, scheme: str,
@@ -205,7 +212,7 @@ class IntegratedNavigator(LeafSystem):
                  default_fix_sigmas=(10.0, 0.5), range_bias_channels: int = 12,
                  sis_sigma_m: float = 1.0, sis_time_s: float = math.inf,
                  iono_scale_sigma: float = 0.5, fix_bias_sigma_m: float = 3.0,
-                 fix_bias_time_s: float = 1800.0):
+                 fix_bias_time_s: float = 1800.0, g_sensitivity_sigma: float = 0.0):
         """
         Args:
             onboard: the onboard model (gravity g(X) of the mechanization).
@@ -243,7 +250,7 @@ class IntegratedNavigator(LeafSystem):
             noise = dataclasses.replace(noise, clock_bias_psd=0.0, clock_drift_psd=0.0)
         self._noise = dataclasses.replace(noise, accel_gain_time_s=float(gps_period_s))
         aug_T, aug_sigma = [], []
-        self._iono = self._fix_bias = None
+        self._iono = self._fix_bias = self._kg = None
         self._slots = 0
         if self._tight:
             if iono_scale_sigma > 0.0:
@@ -257,6 +264,10 @@ class IntegratedNavigator(LeafSystem):
             self._fix_bias = self._n_core
             aug_T += [fix_bias_time_s] * 3
             aug_sigma += [fix_bias_sigma_m] * 3
+        if scheme != "uncoupled" and not platform and g_sensitivity_sigma > 0.0:
+            self._kg = self._n_core + len(aug_T)
+            aug_T += [math.inf] * 3
+            aug_sigma += [float(g_sensitivity_sigma)] * 3
         self._aug_T = np.array(aug_T, dtype=float)
         self._aug_sigma = np.array(aug_sigma, dtype=float)
         self._bias0 = self._n_core + (0 if self._iono is None else 1)  # first range bias
@@ -441,8 +452,14 @@ class IntegratedNavigator(LeafSystem):
         r_L = ekf.geocentric_L(self._frame, s[self._S["p_L"]])
         if n > self._n_core:
             decay, q_aug = ekf.gauss_markov_step(dt, self._aug_T, self._aug_sigma)
+            coupling = None
+            if self._kg is not None:  # d(phi)/dt = -R_LB dk_g f_x, f_x the step's mean
+                f_x = float(R_mid[:, 0] @ W) / dt
+                F_ca = np.zeros((self._n_core, 3))
+                F_ca[ekf.PHI] = -R_mid * f_x
+                coupling = (self._kg - self._n_core, F_ca)
             x, P = ekf.propagate_augmented(x, P, self._n_core, decay, q_aug, W / dt, R_mid, r_L,
-                                           dt, self._noise, self._platform)
+                                           dt, self._noise, self._platform, coupling)
         else:
             x, P = ekf.propagate(x, P, W / dt, R_mid, r_L, dt, self._noise, self._platform)
         if (self._noise.accel_bias_time_s < math.inf
@@ -492,6 +509,10 @@ class IntegratedNavigator(LeafSystem):
         s[S["b_a_B"]] = s[S["b_a_B"]] + x[ekf.BA]
         s[S["b_g_B"]] = s[S["b_g_B"]] + x[ekf.BG]
         x[:ekf.N_INS] = 0.0
+        if self._kg is not None:
+            kg = slice(self._kg, self._kg + 3)
+            s[S["k_g_B"]] = s[S["k_g_B"]] + x[kg]
+            x[kg] = 0.0
         s[S["x"]] = x
 
     # -- the mechanization's hooks ------------------------------------------------------
@@ -735,9 +756,11 @@ class IntegratedStrapdownNavigator(IntegratedNavigator):
     The filter's options (keyword arguments) are those of :class:`IntegratedNavigator`.
 
     Assumptions and limitations: S = B, no lever arm between the IMU and the antenna; the
-    error model of :mod:`lvnav.navigation.ekf` (no scale-factor, misalignment or
-    g-sensitivity states: the accelerometers' gain errors enter Q through the specific force,
-    the gyros' are not covered); J2 neglected in the error
+    error model of :mod:`lvnav.navigation.ekf` plus three states of the gyros' g-sensitivity
+    to the thrust axis (``g_sensitivity_sigma``, default the gyro grade's; the sample's gyro
+    increment is compensated by b_g h + k_g dv_x); no scale-factor or misalignment states (the
+    accelerometers' gain errors enter Q through the specific force, the gyros' are not
+    covered); J2 neglected in the error
     dynamics' gravity gradient; the mechanization at every IMU sample (no 1 Hz option); no
     pad vertical aiding (a long pad hold without GPS diverges vertically); an epoch off the
     IMU grid by more than half a period is ignored.
@@ -771,12 +794,14 @@ class IntegratedStrapdownNavigator(IntegratedNavigator):
             P0: an initial covariance of the 15 INS error states, or of the whole state.
             bias_model: "random_constant" or "gauss_markov" (:meth:`ProcessNoise.from_grades`).
             clock_allan: (h0, h_-2) of the receiver's oscillator (tight: clock process noise).
-            options: the filter's options (:class:`IntegratedNavigator`).
+            options: the filter's options (:class:`IntegratedNavigator`);
+                ``g_sensitivity_sigma`` defaults to the gyro grade's.
         """
         if P0 is None:
             sb_a, sb_g = ekf.bias_sigmas(accel, gyro)
             P0 = ekf.initial_covariance(sigma_p0_m, sigma_v0_m_s, sigma_phi0_rad, sb_a, sb_g)
         noise = ekf.ProcessNoise.from_grades(accel, gyro, bias_model, clock=clock_allan)
+        options.setdefault("g_sensitivity_sigma", gyro.g_sensitivity_si)
         super().__init__(onboard, frame, scheme, noise, P0, p0_L, v0_L, q0_LB, t0_s, period_s,
                          offset_s, gps_period_s, ins_input=("imu_measurement",
                                                             msg.IMU_INCREMENTS.size),
@@ -787,7 +812,9 @@ class IntegratedStrapdownNavigator(IntegratedNavigator):
         ba = s[S["b_a_B"]]
         bg = s[S["b_g_B"]]
         dv = (float(u[0] - ba[0] * h), float(u[1] - ba[1] * h), float(u[2] - ba[2] * h))
-        dth = (float(u[3] - bg[0] * h), float(u[4] - bg[1] * h), float(u[5] - bg[2] * h))
+        kg = s[S["k_g_B"]] * dv[0]  # the g-sensitive drift over the sample, k_g dv_x
+        dth = (float(u[3] - bg[0] * h - kg[0]), float(u[4] - bg[1] * h - kg[1]),
+               float(u[5] - bg[2] * h - kg[2]))
         q = tuple(s[S["q_LB"]].tolist())
         dv_prev = tuple(s[S["dv_prev_B"]].tolist())
         dth_prev = tuple(s[S["dtheta_prev_B"]].tolist())
