@@ -194,7 +194,10 @@ def _initial():
 
 
 def _run(truth, scheme, gps="fix", n_sats=6, t_end=T_END, late=False, free=True, **kw):
-    """Simulate; returns (navigator, context, free-INS nav solution or None, diagram)."""
+    """Simulate; returns (navigator, context, free-INS nav solution or None, diagram). The
+    test fixes are white noise, and the filter is told so (``fix_white_fraction`` 1: no
+    share of the fix's covariance goes to the slowly varying fix-error states)."""
+    kw.setdefault("fix_white_fraction", 1.0)
     b = DiagramBuilder()
     imu = b.AddSystem(ImuSource())
     p0, v0, q0 = _initial()
@@ -432,7 +435,8 @@ def _run_platform(truth, scheme, gps="fix", t_end=T_END):
     p0, v0 = ONBOARD.pad_state_L(0.0)
     p0, v0 = p0 - E0[:3], v0 - E0[3:]
     nav = b.AddSystem(IntegratedPlatformNavigator(ONBOARD, FRAME, scheme, PLATFORM_GRADE, p0,
-                                                  v0, 0.0, period_s=H_P, drift_rate_psd=0.0))
+                                                  v0, 0.0, period_s=H_P, drift_rate_psd=0.0,
+                                                  fix_white_fraction=1.0))
     free = b.AddSystem(PlatformNavigator(ONBOARD, PLATFORM_GRADE, p0, v0, 0.0, period_s=H_P))
     b.Connect(gsp.get_output_port(), nav.GetInputPort("platform_measurement"))
     b.Connect(gsp.get_output_port(), free.get_input_port())
@@ -535,7 +539,7 @@ def test_g_sensitivity_states_keep_the_attitude_consistent_through_a_coast(g_sen
     p0, v0, q0 = _initial()
     nav = b.AddSystem(IntegratedStrapdownNavigator(
         ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0, q0, 0.0, period_s=H,
-        g_sensitivity_sigma=g_sensitivity_sigma))
+        g_sensitivity_sigma=g_sensitivity_sigma, fix_white_fraction=1.0))
     src = b.AddSystem(FixSource(truth))
     b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
     b.Connect(src.get_output_port(), nav.GetInputPort("gps_solution"))
@@ -553,4 +557,53 @@ def test_g_sensitivity_states_keep_the_attitude_consistent_through_a_coast(g_sen
         assert nees < chi2.ppf(0.999, 3)
     else:
         assert nav.n_states == 18
+        assert nees > chi2.ppf(0.999, 3)
+
+
+class BiasedFixSource(FixSource):
+    """FixSource whose fixes carry a constant position error FIX_BIAS plus white noise of 1 m
+    and 0.1 m/s, and report the whole covariance (3^2 + 1^2 m^2 per axis): a receiver whose
+    error is mostly the slowly varying signal-in-space and ionospheric part."""
+
+    def _update(self, context, state):
+        t = round(context.get_time(), 9)
+        p, v = self._truth.at(t)
+        n = np.random.default_rng([self._seed, round(t)]).standard_normal(6)
+        cov = np.diag([SIGMA_B**2 + 1.0] * 3 + [SIGMA_V**2] * 3)
+        state.get_mutable_abstract_state(self._x).set_value(msg.NavSolution.make(
+            t, p + FIX_BIAS + n[:3], v + SIGMA_V * n[3:], [1.0, 0.0, 0.0, 0.0], np.zeros(3),
+            source="gps_test", covariance=cov))
+
+
+SIGMA_B = 3.0
+FIX_BIAS = np.array([4.0, -3.0, 2.0])  # m, a 1.3-sigma draw of a 3 m per axis error
+
+
+@pytest.mark.parametrize("white_fraction", [0.1, 1.0])
+def test_fix_error_states_take_the_slow_share_of_the_fix_covariance(truth, white_fraction):
+    """Reference: the filter's own position covariance (NEES against chi2(0.999, 3)) after 200
+    fixes with a constant 5.4 m error. With the white share of the fix's variance at its true
+    value (1 / 10), the first fix seeds the fix-error states with the rest (9 m^2 per axis) and
+    the filter does not average the constant error away; told the fixes are white (1), it does,
+    its sigma falls below a metre, and the same check fails."""
+    b = DiagramBuilder()
+    imu = b.AddSystem(ImuSource())
+    p0, v0, q0 = _initial()
+    nav = b.AddSystem(IntegratedStrapdownNavigator(ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0,
+                                                   q0, 0.0, period_s=H,
+                                                   fix_white_fraction=white_fraction))
+    src = b.AddSystem(BiasedFixSource(truth))
+    b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
+    b.Connect(src.get_output_port(), nav.GetInputPort("gps_solution"))
+    sim = Simulator(b.Build())
+    sim.AdvanceTo(T_END)
+    ctx = nav.GetMyContextFromRoot(sim.get_context())
+    sol = nav.GetOutputPort("nav_solution").Eval(ctx)
+    e_p, _ = _errors(truth, sol)
+    nees = e_p @ np.linalg.solve(sol.covariance[:3, :3], e_p)
+    st = nav.GetOutputPort("filter_status").Eval(ctx)
+    if white_fraction < 1.0:
+        assert nees < chi2.ppf(0.999, 3)
+        assert st[FILTER_STATUS.index("n_rejected_total")] == 0
+    else:
         assert nees > chi2.ppf(0.999, 3)

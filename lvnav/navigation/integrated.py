@@ -25,7 +25,9 @@ Schemes (``scheme``):
 - ``"loose_aggressive"``: as ``"loose"`` at the epochs; between epochs the last fix is
   extrapolated with the INS's specific-force increments and the onboard gravity (the same
   translational step as the INS, over each covariance step) and applied as a loose measurement
-  at every covariance step, with R = ``aggressive_r_factor`` times the fix's covariance. The
+  at every covariance step, with R = ``aggressive_r_factor`` times the fix's whole covariance
+  (not only its white part: the pseudo-updates carry no new information, and the whole
+  covariance keeps their weight small). The
   extrapolated fix repeats the fix's error (fully correlated with it and with the previous
   extrapolations), so the default factor is the number of pseudo-updates per GPS period: the
   information they add per period is then at most that of one more fix. A fix is extrapolated
@@ -33,9 +35,13 @@ Schemes (``scheme``):
   gated-out fix) the scheme coasts as ``"loose"`` does, because a fix carried on by the INS's
   own increments for long measures nothing but the INS.
 - The loose schemes' correlation of the receiver filter's errors: the fix's position error is
-  three Gauss-Markov states of the filter (``fix_bias_sigma_m``, ``fix_bias_time_s``), so
-  repeated fixes with the same slowly varying error are not averaged as if independent; the
-  fix's own covariance is its white part.
+  three Gauss-Markov states of the filter (``fix_bias_time_s``), so repeated fixes with the
+  same slowly varying error are not averaged as if independent. The receiver's covariance
+  P_fix describes the whole error; most of it (signal in space, ionosphere: the same metres
+  epoch after epoch) is slow, the thermal noise is white. At the first fix the states'
+  covariance becomes (1 - w) P_fix's position block (``fix_white_fraction`` w), and each fix's
+  R is P_fix with its position rows and columns scaled by sqrt(w) (the velocity, from the
+  Doppler, keeps its whole covariance): the slow and white parts add up to the receiver's.
 - ``"tight"``: pseudoranges and pseudorange rates (``gps_observables``) update the 17-state
   filter (with the receiver clock bias and drift, then k_I, the broadcast ionosphere's scale
   error, and one signal-in-space range bias per receiver channel) satellite by satellite
@@ -121,7 +127,8 @@ def integrated_state_layout(n_states: int, n_slots: int = 0,
         ("t_fix", 1, "s"),  # time of the fix being extrapolated
         ("p_fix_L", 3, "m"),  # the extrapolated fix, at t_cov
         ("v_fix_L", 3, "m/s"),
-        ("R_fix", 36, "SI"),  # the fix's covariance (6 x 6, row-major)
+        ("R_fix", 36, "SI"),  # the fix's whole covariance (6 x 6, row-major)
+        ("fix_bias_sigma", 3, "m"),  # the fix-error states' 1-sigma (nan: not yet set)
         ("nis_sum", 1, "1"),  # sum of the NIS of the accepted measurements (block, per update)
         ("nis_dof", 1, "1"),  # and of their degrees of freedom
         ("slot_prn", n_slots, "1"),  # PRN of each range-bias channel (0: free), tight
@@ -186,14 +193,18 @@ class IntegratedNavigator(LeafSystem):
       receiver's ``EphemerisErrorSigmas`` give about 1 m);
     - iono_scale_sigma: tight: the 1-sigma of k_I, the broadcast ionosphere model's relative
       error (0.5: the Klobuchar model removes about half of the delay; 0: no k_I state);
-    - fix_bias_sigma_m, fix_bias_time_s: loose schemes: the 1-sigma (3 m per axis) and
-      correlation time (1800 s) of the fix's position-error states (0 m: none). The defaults:
-      the receiver's position error from its uncorrected signal-in-space and ionospheric
-      errors (about 1 m and half the broadcast ionosphere's metres of range, times a PDOP near
-      2), which persist for the satellites' ephemeris age (hours) and change as satellites
-      come and go (tens of minutes).
-    - g_sensitivity_sigma: strapdown, estimating schemes: the 1-sigma of each gyro's drift per
-      unit specific force along X_B, (rad/s) / (m/s^2) (0: no states). Three random-constant
+    - fix_bias_sigma_m, fix_bias_time_s, fix_white_fraction: loose schemes: the fix's
+      position-error states: None (default) takes their covariance from the first fix (module
+      docstring), a number fixes their 1-sigma per axis (m; 0: no states); the correlation time
+      (1800 s: the signal-in-space and ionospheric errors persist for the ephemeris age, hours,
+      and the fix's error changes as satellites come and go, tens of minutes); w, the white
+      share of the fix's position variance (0.3: the receiver filter's thermal noise and its
+      constant-velocity lag under thrust, against the 1 m signal in space and the
+      ionosphere's residual metres; on VV01 seeds 1-10 a share of 0.1 gave an NIS of 1.4 per
+      dof and gated out 2 to 15 fixes per run, 0.3 gives 0.75 and none).
+    - g_sensitivity_sigma: strapdown: the 1-sigma of each gyro's drift per unit specific force
+      along X_B, (rad/s) / (m/s^2) (0: no states; the uncoupled scheme carries them in its
+      covariance only, as it estimates nothing). Three random-constant
       states k_g: the drift G_g f_B of the gyros is k_g f_x for a thrust along X_B (the other
       columns of G_g, times the small lateral specific force, are neglected); without them a
       thrust phase teaches the bias states b_g + k_g f_x, which is wrong by k_g f_x in the
@@ -211,8 +222,9 @@ class IntegratedNavigator(LeafSystem):
                  loose_r_factor: float = 1.0, aggressive_r_factor: float | None = None,
                  default_fix_sigmas=(10.0, 0.5), range_bias_channels: int = 12,
                  sis_sigma_m: float = 1.0, sis_time_s: float = math.inf,
-                 iono_scale_sigma: float = 0.5, fix_bias_sigma_m: float = 3.0,
-                 fix_bias_time_s: float = 1800.0, g_sensitivity_sigma: float = 0.0):
+                 iono_scale_sigma: float = 0.5, fix_bias_sigma_m: float | None = None,
+                 fix_bias_time_s: float = 1800.0, fix_white_fraction: float = 0.3,
+                 g_sensitivity_sigma: float = 0.0):
         """
         Args:
             onboard: the onboard model (gravity g(X) of the mechanization).
@@ -260,11 +272,19 @@ class IntegratedNavigator(LeafSystem):
             self._slots = int(range_bias_channels)
             aug_T += [sis_time_s] * self._slots
             aug_sigma += [sis_sigma_m] * self._slots
-        elif scheme != "uncoupled" and fix_bias_sigma_m > 0.0:
+        elif scheme != "uncoupled" and (fix_bias_sigma_m is None or fix_bias_sigma_m > 0.0):
             self._fix_bias = self._n_core
             aug_T += [fix_bias_time_s] * 3
-            aug_sigma += [fix_bias_sigma_m] * 3
-        if scheme != "uncoupled" and not platform and g_sensitivity_sigma > 0.0:
+            # from the first fix: until then a prior as wide as a fix without covariance
+            aug_sigma += [default_fix_sigmas[0] if fix_bias_sigma_m is None
+                          else fix_bias_sigma_m] * 3
+        self._bias_from_fix = self._fix_bias is not None and fix_bias_sigma_m is None
+        if not 0.0 < fix_white_fraction <= 1.0:
+            raise ValueError(f"fix_white_fraction must be in (0, 1], got {fix_white_fraction}")
+        w = float(fix_white_fraction) if self._fix_bias is not None else 1.0
+        self._white = w
+        self._R_scale = np.sqrt(np.array([w] * 3 + [1.0] * 3))
+        if not platform and g_sensitivity_sigma > 0.0:  # uncoupled: in its covariance only
             self._kg = self._n_core + len(aug_T)
             aug_T += [math.inf] * 3
             aug_sigma += [float(g_sensitivity_sigma)] * 3
@@ -320,6 +340,9 @@ class IntegratedNavigator(LeafSystem):
         s0[self._S["q_cov_LB"]] = q0
         s0[self._I["t_gps"]] = -math.inf
         s0[self._I["nis_last"]] = math.nan
+        s0[self._S["fix_bias_sigma"]] = (math.nan if self._bias_from_fix
+                                         else self._aug_sigma[:3] if self._fix_bias is not None
+                                         else 0.0)
         if self._tight and clock0 is not None:
             s0[self._S["x"].start + ekf.CLOCK] = clock0[0]
             s0[self._S["x"].start + ekf.CLOCK_DRIFT] = clock0[1]
@@ -451,7 +474,12 @@ class IntegratedNavigator(LeafSystem):
         P = s[Ps].reshape(n, n)
         r_L = ekf.geocentric_L(self._frame, s[self._S["p_L"]])
         if n > self._n_core:
-            decay, q_aug = ekf.gauss_markov_step(dt, self._aug_T, self._aug_sigma)
+            sigma = self._aug_sigma
+            if self._bias_from_fix and np.isfinite(s[self._S["fix_bias_sigma"]][0]):
+                sigma = sigma.copy()
+                b = self._fix_bias - self._n_core
+                sigma[b:b + 3] = s[self._S["fix_bias_sigma"]]
+            decay, q_aug = ekf.gauss_markov_step(dt, self._aug_T, sigma)
             coupling = None
             if self._kg is not None:  # d(phi)/dt = -R_LB dk_g f_x, f_x the step's mean
                 f_x = float(R_mid[:, 0] @ W) / dt
@@ -544,6 +572,11 @@ class IntegratedNavigator(LeafSystem):
         z = np.concatenate([m.p_L, m.v_L])
         R = (self._R_default if m.covariance is None else np.asarray(m.covariance))
         R = R * self._r_loose
+        R_whole = R
+        if self._fix_bias is not None:
+            if self._bias_from_fix and not np.isfinite(s[self._S["fix_bias_sigma"]][0]):
+                self._seed_fix_bias(s, x, P, R[:3, :3])
+            R = R * np.outer(self._R_scale, self._R_scale)  # the white part
         if self._scheme == "uncoupled":
             y = z - np.concatenate([p_ref, v_ref])
             s[self._I["nis_last"]] = float(y @ np.linalg.solve(P[:6, :6] + R, y))
@@ -567,8 +600,19 @@ class IntegratedNavigator(LeafSystem):
             s[self._I["t_fix"]] = t
             s[self._S["p_fix_L"]] = m.p_L + (p_now - p_ref)
             s[self._S["v_fix_L"]] = m.v_L + (v_now - v_ref)
-            s[self._S["R_fix"]] = R.ravel()
+            s[self._S["R_fix"]] = R_whole.ravel()
         self._feedback(s)
+
+    def _seed_fix_bias(self, s, x, P, P_fix_pp):
+        """The first fix: the fix-error states take (1 - w) of its position covariance, with
+        no correlation to the rest (in place in s, x and P)."""
+        b = slice(self._fix_bias, self._fix_bias + 3)
+        Pb = (1.0 - self._white) * np.asarray(P_fix_pp, dtype=float)
+        x[b] = 0.0
+        P[b, :] = 0.0
+        P[:, b] = 0.0
+        P[b, b] = 0.5 * (Pb + Pb.T)
+        s[self._S["fix_bias_sigma"]] = np.sqrt(np.diag(Pb))
 
     def _tight_update(self, s, obs, x, P, p_ref, v_ref):
         k = len(obs)
