@@ -22,8 +22,8 @@ pseudorange-rate partials with respect to position (about 2e-4 (m/s)/m) are negl
 Covariance and DOPs: the pseudorange weights are 1 / (sigma_thermal^2 + URE^2 + (s_I I)^2 +
 (s_T T)^2), with the thermal sigma the receiver reports from C/N0, URE a budget for the signal
 in space (broadcast orbits and clocks) and multipath, and s_I, s_T the relative errors of the
-broadcast ionosphere and troposphere models times the delays they predict; the DOPs are the unit-weight ones of the geometry used,
-position in the local ENU frame.
+broadcast ionosphere and troposphere models times the delays they predict; the DOPs are the
+unit-weight ones of the geometry used, position in the local ENU frame.
 
 Imports: only the GPS user algorithms of :mod:`lvnav.sensors.gps` (IS-GPS-200 constants, the
 Klobuchar and Saastamoinen models, the Chapman height factor, the DOP of a geometry and the
@@ -204,8 +204,9 @@ def _invalid(obs, x=None, source="gps_ls"):
 
 
 def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor_m_s=0.0,
-                      iono_model_sigma=0.0, tropo_model_sigma=0.0, weighted=True, correct_ionosphere=True, correct_troposphere=True,
-                      max_iterations=12, tolerance_m=1e-4) -> PvtResult:
+                      iono_model_sigma=0.0, tropo_model_sigma=0.0, weighted=True,
+                      correct_ionosphere=True, correct_troposphere=True, max_iterations=12,
+                      tolerance_m=1e-4) -> PvtResult:
     """Position, velocity and clock from one epoch by iterative (Gauss-Newton) least squares.
 
     Position and clock bias: Gauss-Newton on the pseudoranges with the Sagnac and light-time
