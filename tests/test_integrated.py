@@ -72,19 +72,22 @@ PHI0 = np.array([3e-4, -2e-4, 4e-4])
 
 
 class Truth:
-    """p, v on the grid t_k = k H by RK4 of p'' = F_L + g(p, t) (the onboard J2 field)."""
+    """p, v on the grid t_k = k H by RK4 of p'' = f(t) + g(p, t) (the onboard J2 field), with
+    the specific force ``thrust(t)`` in L (default the constant F_L) held over each step at its
+    midpoint."""
 
-    def __init__(self, t_end=T_END):
+    def __init__(self, t_end=T_END, thrust=None):
         n = round(t_end / H) + 2
         p = np.zeros((n, 3))
         v = np.zeros((n, 3))
         p[0], v[0] = ONBOARD.pad_state_L(0.0)
-
-        def acc(pp, t):
-            return F_L + np.array(ONBOARD.gravity_L_xyz(pp[0], pp[1], pp[2], t))
-
         for k in range(n - 1):
             t = k * H
+            f = F_L if thrust is None else thrust(t + 0.5 * H)
+
+            def acc(pp, tt, f=f):
+                return f + np.array(ONBOARD.gravity_L_xyz(pp[0], pp[1], pp[2], tt))
+
             x, u = p[k], v[k]
             a1 = acc(x, t)
             a2 = acc(x + 0.5 * H * u, t + 0.5 * H)
@@ -485,34 +488,10 @@ def _thrust(t):
     return F_L if t < 60.0 else (0.5 * F_L if t < T_BURN else np.zeros(3))
 
 
-class StagedTruth(Truth):
-    """As Truth, with the specific force of ``_thrust`` held over each step at its midpoint."""
-
-    def __init__(self, t_end=T_COAST_END):
-        n = round(t_end / H) + 2
-        p = np.zeros((n, 3))
-        v = np.zeros((n, 3))
-        p[0], v[0] = ONBOARD.pad_state_L(0.0)
-        for k in range(n - 1):
-            t = k * H
-            f = _thrust(t + 0.5 * H)
-
-            def acc(pp, tt, f=f):
-                return f + np.array(ONBOARD.gravity_L_xyz(pp[0], pp[1], pp[2], tt))
-
-            x, u = p[k], v[k]
-            a1 = acc(x, t)
-            a2 = acc(x + 0.5 * H * u, t + 0.5 * H)
-            a3 = acc(x + 0.5 * H * u + 0.25 * H * H * a1, t + 0.5 * H)
-            a4 = acc(x + H * u + 0.5 * H * H * a2, t + H)
-            p[k + 1] = x + H * u + H * H / 6.0 * (a1 + a2 + a3)
-            v[k + 1] = u + H / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-        self.p, self.v = p, v
-
-
 class StagedImuSource(ImuSource):
-    """ImuSource of StagedTruth, whose gyros drift by K_G times the X_B velocity increment
-    (the first column of the g-sensitivity matrix G_g of lvnav.sensors.inertial_errors)."""
+    """ImuSource of the staged Truth (``_thrust``), whose gyros drift by K_G times the X_B
+    velocity increment (the first column of the g-sensitivity matrix G_g of
+    lvnav.sensors.inertial_errors)."""
 
     def _update(self, context, state):
         k = round(context.get_time() / H)
@@ -533,7 +512,7 @@ def test_g_sensitivity_states_keep_the_attitude_consistent_through_a_coast(g_sen
     the three k_g states the two levels separate b_g from k_g across the thrust, and the
     coast's attitude error stays inside the covariance; without them (sigma 0) the bias states
     learn b_g + k_g f_x, which is wrong once the thrust stops, and the same check fails."""
-    truth = StagedTruth()
+    truth = Truth(T_COAST_END, thrust=_thrust)
     b = DiagramBuilder()
     imu = b.AddSystem(StagedImuSource())
     p0, v0, q0 = _initial()
