@@ -505,6 +505,22 @@ class StagedImuSource(ImuSource):
         state.get_mutable_discrete_state(self._x).SetFromVector(np.concatenate([dv, dth]))
 
 
+def _loose_flight(imu, fixes, t_end, **kw):
+    """A loose IntegratedStrapdownNavigator on these IMU and fix sources, flown to t_end;
+    returns (navigator, its context)."""
+    b = DiagramBuilder()
+    imu = b.AddSystem(imu)
+    p0, v0, q0 = _initial()
+    nav = b.AddSystem(IntegratedStrapdownNavigator(ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0,
+                                                   q0, 0.0, period_s=H, **kw))
+    src = b.AddSystem(fixes)
+    b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
+    b.Connect(src.get_output_port(), nav.GetInputPort("gps_solution"))
+    sim = Simulator(b.Build())
+    sim.AdvanceTo(t_end)
+    return nav, nav.GetMyContextFromRoot(sim.get_context())
+
+
 @pytest.mark.parametrize("g_sensitivity_sigma", [G_SENS, 0.0])
 def test_g_sensitivity_states_keep_the_attitude_consistent_through_a_coast(g_sensitivity_sigma):
     """Reference: the filter's own attitude covariance after a 400 s coast that follows two
@@ -513,18 +529,8 @@ def test_g_sensitivity_states_keep_the_attitude_consistent_through_a_coast(g_sen
     coast's attitude error stays inside the covariance; without them (sigma 0) the bias states
     learn b_g + k_g f_x, which is wrong once the thrust stops, and the same check fails."""
     truth = Truth(T_COAST_END, thrust=_thrust)
-    b = DiagramBuilder()
-    imu = b.AddSystem(StagedImuSource())
-    p0, v0, q0 = _initial()
-    nav = b.AddSystem(IntegratedStrapdownNavigator(
-        ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0, q0, 0.0, period_s=H,
-        g_sensitivity_sigma=g_sensitivity_sigma, fix_white_fraction=1.0))
-    src = b.AddSystem(FixSource(truth))
-    b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
-    b.Connect(src.get_output_port(), nav.GetInputPort("gps_solution"))
-    sim = Simulator(b.Build())
-    sim.AdvanceTo(T_COAST_END)
-    ctx = nav.GetMyContextFromRoot(sim.get_context())
+    nav, ctx = _loose_flight(StagedImuSource(), FixSource(truth), T_COAST_END,
+                             g_sensitivity_sigma=g_sensitivity_sigma, fix_white_fraction=1.0)
     sol = nav.GetOutputPort("nav_solution").Eval(ctx)
     R_ins = quat_to_rotmat(np.asarray(sol.q_LB))
     E = R_LB @ R_ins.T  # exp([phi x]), phi small
@@ -565,18 +571,8 @@ def test_fix_error_states_take_the_slow_share_of_the_fix_covariance(truth, white
     value (1 / 10), the first fix seeds the fix-error states with the rest (9 m^2 per axis) and
     the filter does not average the constant error away; told the fixes are white (1), it does,
     its sigma falls below a metre, and the same check fails."""
-    b = DiagramBuilder()
-    imu = b.AddSystem(ImuSource())
-    p0, v0, q0 = _initial()
-    nav = b.AddSystem(IntegratedStrapdownNavigator(ONBOARD, FRAME, "loose", ACCEL, GYRO, p0, v0,
-                                                   q0, 0.0, period_s=H,
-                                                   fix_white_fraction=white_fraction))
-    src = b.AddSystem(BiasedFixSource(truth))
-    b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
-    b.Connect(src.get_output_port(), nav.GetInputPort("gps_solution"))
-    sim = Simulator(b.Build())
-    sim.AdvanceTo(T_END)
-    ctx = nav.GetMyContextFromRoot(sim.get_context())
+    nav, ctx = _loose_flight(ImuSource(), BiasedFixSource(truth), T_END,
+                             fix_white_fraction=white_fraction)
     sol = nav.GetOutputPort("nav_solution").Eval(ctx)
     e_p, _ = _errors(truth, sol)
     nees = e_p @ np.linalg.solve(sol.covariance[:3, :3], e_p)

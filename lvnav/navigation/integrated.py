@@ -107,7 +107,7 @@ def integrated_state_layout(n_states: int, n_slots: int = 0,
         ("v_prev_L", 3, "m/s"),
         ("b_a_B", 3, "m/s^2"),  # accelerometer bias estimate fed back so far
         ("b_g_B", 3, "rad/s"),  # gyro bias estimate fed back so far
-        ("k_g_B", 3, "rad/m"),  # gyro g-sensitivity to the X_B specific force fed back so far
+        ("k_g_B", 3, "rad s/m"),  # gyro drift per X_B specific force fed back, (rad/s)/(m/s^2)
         ("x", n_states, "SI"),  # error state (ekf ordering, then the measurement-error states)
         ("P", n_states * n_states, "SI"),  # its covariance, row-major
         ("t_cov", 1, "s"),  # start of the current covariance step
@@ -128,7 +128,7 @@ def integrated_state_layout(n_states: int, n_slots: int = 0,
         ("p_fix_L", 3, "m"),  # the extrapolated fix, at t_cov
         ("v_fix_L", 3, "m/s"),
         ("R_fix", 36, "SI"),  # the fix's whole covariance (6 x 6, row-major)
-        ("fix_bias_sigma", 3, "m"),  # the fix-error states' 1-sigma (nan: not yet set)
+        ("fix_bias_sigma_L", 3, "m"),  # the fix-error states' 1-sigma per L axis (nan: unset)
         ("nis_sum", 1, "1"),  # sum of the NIS of the accepted measurements (block, per update)
         ("nis_dof", 1, "1"),  # and of their degrees of freedom
         ("slot_prn", n_slots, "1"),  # PRN of each range-bias channel (0: free), tight
@@ -283,7 +283,8 @@ class IntegratedNavigator(LeafSystem):
             raise ValueError(f"fix_white_fraction must be in (0, 1], got {fix_white_fraction}")
         w = float(fix_white_fraction) if self._fix_bias is not None else 1.0
         self._white = w
-        self._R_scale = np.sqrt(np.array([w] * 3 + [1.0] * 3))
+        r = np.sqrt(np.array([w] * 3 + [1.0] * 3))
+        self._R_white = np.outer(r, r)  # a fix's covariance times this: its white part
         if not platform and g_sensitivity_sigma > 0.0:  # uncoupled: in its covariance only
             self._kg = self._n_core + len(aug_T)
             aug_T += [math.inf] * 3
@@ -340,7 +341,7 @@ class IntegratedNavigator(LeafSystem):
         s0[self._S["q_cov_LB"]] = q0
         s0[self._I["t_gps"]] = -math.inf
         s0[self._I["nis_last"]] = math.nan
-        s0[self._S["fix_bias_sigma"]] = (math.nan if self._bias_from_fix
+        s0[self._S["fix_bias_sigma_L"]] = (math.nan if self._bias_from_fix
                                          else self._aug_sigma[:3] if self._fix_bias is not None
                                          else 0.0)
         if self._tight and clock0 is not None:
@@ -475,10 +476,10 @@ class IntegratedNavigator(LeafSystem):
         r_L = ekf.geocentric_L(self._frame, s[self._S["p_L"]])
         if n > self._n_core:
             sigma = self._aug_sigma
-            if self._bias_from_fix and np.isfinite(s[self._S["fix_bias_sigma"]][0]):
+            if self._bias_from_fix and np.isfinite(s[self._S["fix_bias_sigma_L"]][0]):
                 sigma = sigma.copy()
                 b = self._fix_bias - self._n_core
-                sigma[b:b + 3] = s[self._S["fix_bias_sigma"]]
+                sigma[b:b + 3] = s[self._S["fix_bias_sigma_L"]]
             decay, q_aug = ekf.gauss_markov_step(dt, self._aug_T, sigma)
             coupling = None
             if self._kg is not None:  # d(phi)/dt = -R_LB dk_g f_x, f_x the step's mean
@@ -574,9 +575,9 @@ class IntegratedNavigator(LeafSystem):
         R = R * self._r_loose
         R_whole = R
         if self._fix_bias is not None:
-            if self._bias_from_fix and not np.isfinite(s[self._S["fix_bias_sigma"]][0]):
+            if self._bias_from_fix and not np.isfinite(s[self._S["fix_bias_sigma_L"]][0]):
                 self._seed_fix_bias(s, x, P, R[:3, :3])
-            R = R * np.outer(self._R_scale, self._R_scale)  # the white part
+            R = R * self._R_white
         if self._scheme == "uncoupled":
             y = z - np.concatenate([p_ref, v_ref])
             s[self._I["nis_last"]] = float(y @ np.linalg.solve(P[:6, :6] + R, y))
@@ -612,7 +613,7 @@ class IntegratedNavigator(LeafSystem):
         P[b, :] = 0.0
         P[:, b] = 0.0
         P[b, b] = 0.5 * (Pb + Pb.T)
-        s[self._S["fix_bias_sigma"]] = np.sqrt(np.diag(Pb))
+        s[self._S["fix_bias_sigma_L"]] = np.sqrt(np.diag(Pb))
 
     def _tight_update(self, s, obs, x, P, p_ref, v_ref):
         k = len(obs)
@@ -856,9 +857,9 @@ class IntegratedStrapdownNavigator(IntegratedNavigator):
         ba = s[S["b_a_B"]]
         bg = s[S["b_g_B"]]
         dv = (float(u[0] - ba[0] * h), float(u[1] - ba[1] * h), float(u[2] - ba[2] * h))
-        kg = s[S["k_g_B"]] * dv[0]  # the g-sensitive drift over the sample, k_g dv_x
-        dth = (float(u[3] - bg[0] * h - kg[0]), float(u[4] - bg[1] * h - kg[1]),
-               float(u[5] - bg[2] * h - kg[2]))
+        kg = s[S["k_g_B"]]  # the g-sensitive drift over the sample: k_g dv_x
+        dth = (float(u[3] - bg[0] * h - kg[0] * dv[0]), float(u[4] - bg[1] * h - kg[1] * dv[0]),
+               float(u[5] - bg[2] * h - kg[2] * dv[0]))
         q = tuple(s[S["q_LB"]].tolist())
         dv_prev = tuple(s[S["dv_prev_B"]].tolist())
         dth_prev = tuple(s[S["dtheta_prev_B"]].tolist())
