@@ -206,8 +206,17 @@ def navigation_error_summary(result: RunResult) -> dict | None:
             last = fs[before][-1]
             out["nis_mean"] = float(last[FS.index("nis_sum")] / last[FS.index("nis_dof")])
             out["nis_dof"] = int(last[FS.index("nis_dof")])
-    rows = result.navigation_error
-    flight = rows[(rows[:, ne.index("t")] >= 0.0) & (rows[:, ne.index("t")] <= t_sep)]
+    out.update(_mean_nees(result.navigation_error, t_sep))
+    return out
+
+
+def _mean_nees(rows: np.ndarray, t_sep: float) -> dict:
+    """The time-averaged NEES of position and velocity over the powered flight (lift-off to
+    t_sep) of logged ``NAVIGATION_ERROR`` rows: {} for a solution without covariance."""
+    ne = msg.NAVIGATION_ERROR
+    t = rows[:, ne.index("t")]
+    flight = rows[(t >= 0.0) & (t <= t_sep) & (rows[:, ne.index("valid")] > 0.5)]
+    out = {}
     for key, col in (("nees_position_mean", "nees_p"), ("nees_velocity_mean", "nees_v")):
         v = flight[:, ne.index(col)]
         if np.isfinite(v).any():
@@ -243,8 +252,9 @@ def gps_visibility(result: RunResult, step_s: float = 1.0, t_max_s: float | None
 
 
 def gps_summary(result: RunResult) -> dict | None:
-    """The receiver's own solution: its error at the 3rd stage's terminal point, and the
-    fewest satellites and the largest PDOP over the powered flight (None without GPS)."""
+    """The receiver's own solution: its error at the 3rd stage's terminal point, the fewest
+    satellites and the largest PDOP over the powered flight, and its time-averaged NEES over
+    the powered flight with its own covariance (None without GPS)."""
     if result.gps_status is None or len(result.gps_status) == 0:
         return None
     name, t_sep = terminal_point_s(result)
@@ -260,6 +270,7 @@ def gps_summary(result: RunResult) -> dict | None:
         at = error_at(ge[:, msg.NAVIGATION_ERROR.index("t")], ge, t_sep)
         if at is not None:
             out["error"] = {"event": name, **at}
+        out.update(_mean_nees(ge, t_sep))
     return out
 
 
