@@ -676,6 +676,51 @@ def test_uncoupled_reset_replaces_position_and_velocity():
     assert filt.P[9, 9] == P[9, 9]
 
 
+def test_second_order_attitude_moment_is_the_gaussian_fourth_moment():
+    """Reference: the fourth moments of an isotropic Gaussian in closed form, and sampling.
+
+    For phi ~ N(0, s^2 I) and dW = a e_x: e = 1/2 phi x (phi x dW) has the mean -s^2 a e_x,
+    and e_x = -a (phi_y^2 + phi_z^2) / 2, e_y = a phi_x phi_y / 2: E[e_x^2] = 2 s^4 a^2,
+    E[e_y^2] = E[e_z^2] = s^4 a^2 / 4."""
+    s, a = 0.07, 30.0
+    M = ekf.second_order_attitude_moment(s**2 * np.eye(3), [0.0, 0.0, 0.0], [a, 0.0, 0.0])
+    assert np.allclose(np.diag(M)[3:], np.array([2.0, 0.25, 0.25]) * s**4 * a**2, rtol=1e-12)
+    assert np.allclose(M[:3, :], 0.0) and np.allclose(M[3:, 3:] - np.diag(np.diag(M)[3:]), 0.0)
+    # a correlated attitude error and both increments, against 10^6 draws
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(3, 3)) * 0.05
+    P_phi = A @ A.T
+    dS, dW = np.array([3.0, 20.0, -5.0]), np.array([10.0, 40.0, 2.0])
+    phi = rng.multivariate_normal(np.zeros(3), P_phi, size=1_000_000)
+
+    def e(v):
+        return 0.5 * (phi * (phi @ v)[:, None] - v[None, :] * (phi * phi).sum(axis=1)[:, None])
+
+    samples = np.hstack([e(dS), e(dW)])
+    sampled = samples.T @ samples / len(samples)
+    M = ekf.second_order_attitude_moment(P_phi, dS, dW)
+    assert np.abs(M - sampled).max() < 0.01 * np.abs(M).max()
+
+
+def test_a_fix_shared_by_n_uses_counts_once():
+    """Reference: the information form: n updates with the same fix and R n each add n/(n R)
+    = 1/R of information, as one update with R (a static state: no propagation between)."""
+    P = ekf.initial_covariance(20.0, 0.5, 1e-3, 1e-3, 1e-5)
+    x = np.zeros(ekf.N_INS)
+    p, v = np.zeros(3), np.zeros(3)
+    z = np.array([3.0, -2.0, 1.0, 0.1, -0.05, 0.02])
+    R = np.diag([4.0] * 3 + [0.01] * 3)
+    once = ekf.update_loose(x, P, p, v, z, R, gate_probability=1.0)
+    n = 10
+    xs, Ps = x, P
+    for _ in range(n):
+        res = ekf.update_loose(xs, Ps, p, v, z, R, 1.0, None, n)
+        assert np.allclose(res.S, Ps[:6, :6] + R, rtol=1e-12)  # the gate tests the fix's R
+        xs, Ps = res.x, res.P
+    assert np.allclose(Ps[:6, :6], once.P[:6, :6], rtol=1e-9, atol=1e-12)
+    assert np.allclose(xs[:6], once.x[:6], rtol=1e-9, atol=1e-12)
+
+
 def test_gauss_markov_bias_states_decay_with_the_grade_time():
     """Reference: the first-order Gauss-Markov process (the grade's shaping filter): with
     ``gauss_markov`` the bias block of Phi is exp(-dt / T) to second order and the stationary

@@ -190,20 +190,22 @@ class ObservablesSource(LeafSystem):
             sigma_pseudorange_m=np.full(k, self._s[0]), sigma_rate_m_s=np.full(k, self._s[1])))
 
 
-def _initial():
+def _initial(phi0=PHI0):
     p0, v0 = ONBOARD.pad_state_L(0.0)
-    q0 = quat_multiply(quat_from_rotation_vector(-PHI0), Q_LB)
+    q0 = quat_multiply(quat_from_rotation_vector(-np.asarray(phi0)), Q_LB)
     return p0 - E0[:3], v0 - E0[3:], q0
 
 
-def _run(truth, scheme, gps="fix", n_sats=6, t_end=T_END, late=False, free=True, **kw):
+def _run(truth, scheme, gps="fix", n_sats=6, t_end=T_END, late=False, free=True, phi0=PHI0,
+         **kw):
     """Simulate; returns (navigator, context, free-INS nav solution or None, diagram). The
     test fixes are white noise, and the filter is told so (``fix_white_fraction`` 1: no
-    share of the fix's covariance goes to the slowly varying fix-error states)."""
+    share of the fix's covariance goes to the slowly varying fix-error states). phi0: the
+    INS's initial attitude error (truth minus estimate, rad in L)."""
     kw.setdefault("fix_white_fraction", 1.0)
     b = DiagramBuilder()
     imu = b.AddSystem(ImuSource())
-    p0, v0, q0 = _initial()
+    p0, v0, q0 = _initial(phi0)
     nav = b.AddSystem(IntegratedStrapdownNavigator(ONBOARD, FRAME, scheme, ACCEL, GYRO, p0, v0,
                                                    q0, 0.0, period_s=H, **kw))
     b.Connect(imu.get_output_port(), nav.GetInputPort("imu_measurement"))
@@ -289,6 +291,33 @@ def test_uncoupled_error_is_the_gps_noise(truth):
     assert np.all(np.diag(sol.covariance)[:3] >= SIGMA_P**2 - 1e-9)
 
 
+def test_uncoupled_covariance_covers_a_large_attitude_error_along_the_thrust(truth):
+    """Reference: the rotation of the specific force by an attitude error phi perpendicular to
+    it. The INS resolves the increments dW along u, its own estimate of the thrust direction,
+    rotated by phi from the true one: the true increments have cos|phi| |dW| along u, so the
+    velocity error (truth minus INS) since the last reset has -(1 - cos|phi|) |dW| along u,
+    which the first-order error model (phi x dW, across u) does not see. With 0.1 rad and
+    13 m/s of increments it is 0.065 m/s; the covariance's growth along u must cover it
+    (without the second-order moment it is the accelerometers' noise and bias, 1e-3 m/s)."""
+    sigma_phi = 0.1
+    axis = np.cross(F_L, [1.0, 0.0, 0.0])
+    phi0 = sigma_phi * axis / np.linalg.norm(axis)
+    t_end = 20.9  # nine covariance steps after the reset at 20 s
+    nav, ctx, _ = _run(truth, "uncoupled", t_end=t_end, free=False, phi0=phi0,
+                       sigma_phi0_rad=sigma_phi)
+    sol = nav.GetOutputPort("nav_solution").Eval(ctx)
+    _, e_v = _errors(truth, sol)
+    # the reset at 20 s left the fix's velocity noise (FixSource's draw): remove it
+    noise = np.random.default_rng([2, 20]).standard_normal(6)[3:] * SIGMA_V
+    de_v = e_v + noise  # truth - INS = (truth - fix) + (INS growth since the reset)
+    u = quat_to_rotmat(sol.q_LB) @ R_LB.T @ F_L / np.linalg.norm(F_L)
+    dW = np.linalg.norm(F_L) * (sol.t_s - 20.0)
+    expected = -(1.0 - math.cos(sigma_phi)) * dW
+    assert de_v @ u == pytest.approx(expected, abs=0.01)
+    sigma_u = math.sqrt(u @ (sol.covariance[3:, 3:] - SIGMA_V**2 * np.eye(3)) @ u)
+    assert abs(de_v @ u) < 3.0 * sigma_u < 10.0 * abs(expected)
+
+
 def test_loose_aggressive_runs_and_uses_extrapolated_fixes(truth):
     """Reference: the free INS and the pseudo-update count (9 per 1 s GPS period at 0.1 s)."""
     nav, ctx, free = _run(truth, "loose_aggressive", t_end=60.0)
@@ -296,6 +325,19 @@ def test_loose_aggressive_runs_and_uses_extrapolated_fixes(truth):
     assert st[FILTER_STATUS.index("n_pseudo")] > 0.8 * 9 * 60
     e_p, _ = _errors(truth, nav.GetOutputPort("nav_solution").Eval(ctx))
     assert np.linalg.norm(e_p) < 3.0 * SIGMA_P * math.sqrt(3.0)
+
+
+def test_loose_aggressive_counts_each_fix_once(truth):
+    """Reference: the loose scheme's covariance. A fix and its nine extrapolations share one
+    error, so together they must bring what the fix alone brings to ``"loose"``: just before
+    the next epoch both covariances agree (within 5 % in sigma; counting each extrapolation
+    as a fix of its own made the aggressive sigmas 30 % smaller than the loose ones)."""
+    sigmas = {}
+    for scheme in ("loose", "loose_aggressive"):
+        nav, ctx, _ = _run(truth, scheme, t_end=60.95, free=False)
+        sigmas[scheme] = np.sqrt(np.diag(nav.GetOutputPort("nav_solution").Eval(ctx).covariance))
+    ratio = sigmas["loose_aggressive"] / sigmas["loose"]
+    assert np.all((ratio > 0.95) & (ratio < 1.05)), ratio
 
 
 @pytest.mark.parametrize("n_sats", [6, 3])

@@ -589,7 +589,7 @@ def joseph_update(x, P, y, H, R) -> tuple[np.ndarray, np.ndarray]:
 
 
 def update_loose(x, P, p_L, v_L, z_pv_L, R, gate_probability: float = 0.9999,
-                 fix_bias_index: int | None = None) -> UpdateResult:
+                 fix_bias_index: int | None = None, uses: float = 1.0) -> UpdateResult:
     """The loose update: a GPS position and velocity in L against the INS's.
 
     The antenna is at the INS's reference point (no lever arm). h = (p_L + dp, v_L + dv),
@@ -603,6 +603,10 @@ def update_loose(x, P, p_L, v_L, z_pv_L, R, gate_probability: float = 0.9999,
         gate_probability: the gate's chi-square probability.
         fix_bias_index: None, or the index of three whole states b_L (m, in L) that model the
             fix's time-correlated position error: z_p = p_true + b_L + n (H gains I3 there).
+        uses: the number of updates that share this fix's white error n (the "aggressive"
+            scheme's extrapolations repeat it): each takes 1/uses of its information, with
+            R times uses, so that together they count it once. The gate and the NIS test the
+            fix against the state with R itself.
     """
     n = P.shape[0]
     H = np.zeros((6, n))
@@ -616,7 +620,7 @@ def update_loose(x, P, p_L, v_L, z_pv_L, R, gate_probability: float = 0.9999,
     gate = chi2_threshold(gate_probability, 6)
     rejected = not nis <= gate  # a NaN fix is rejected too
     if not rejected:
-        x, P = joseph_update(x, P, y, H, R)
+        x, P = joseph_update(x, P, y, H, R * float(uses))
     return UpdateResult(x, P, y, S, np.array([nis]), np.array([6]), np.array([gate]),
                         np.array([rejected]))
 
@@ -830,6 +834,44 @@ def reset_uncoupled(p_gps_L, v_gps_L, P=None, R=None):
     P[:, :6] = 0.0
     P[:6, :6] = R
     return p, v, P
+
+
+def second_order_attitude_moment(P_phi, dS_L, dW_L) -> np.ndarray:
+    """The second moment of the attitude error's second-order term in position and velocity.
+
+    An attitude error phi rotates the specific-force increments the INS integrates: the
+    velocity error they leave is (exp([phi x]) - I) dW = phi x dW + 1/2 phi x (phi x dW) + ...
+    The error-state model keeps the first term. The second grows with phi^2: for an
+    attitude the filter never corrects (the uncoupled scheme flies on the alignment's
+    degrees of heading error) it is a tenth of the first, and always of the same sign.
+    With phi ~ N(0, P_phi) (held constant over dW's interval), e = 1/2 [phi x (phi x dS);
+    phi x (phi x dW)] has zero correlation with the first-order (odd) terms, and by Isserlis'
+    theorem
+        E[e e^T] = m m^T + 2 sum M_ijk P_jm P_kn M_lmn,   m_i = sum M_ijk P_jk,
+    where e_i = sum M_ijk phi_j phi_k, M symmetric in (j, k). m m^T is the mean's share: the
+    returned moment bounds the mean square error, mean included.
+
+    Args:
+        P_phi: the attitude error's covariance (3, 3), rad^2.
+        dS_L, dW_L: the specific force's position and velocity increments in L over the
+            interval the attitude error acts on (m, m/s).
+
+    Returns:
+        (6, 6): E[e e^T] for e = (position, velocity) error, m and m/s.
+    """
+    P_phi = np.asarray(P_phi, dtype=float)
+    a = np.array([dS_L, dW_L], dtype=float).reshape(6)
+    eye = np.eye(3)
+    # phi x (phi x a) = phi (phi . a) - a |phi|^2, coefficient of phi_j phi_k symmetrized
+    M = np.empty((6, 3, 3))
+    for block in range(2):
+        v = a[3 * block:3 * block + 3]
+        for i in range(3):
+            M[3 * block + i] = 0.25 * (np.outer(eye[i], v) + np.outer(v, eye[i])) \
+                - 0.5 * v[i] * eye
+    m = np.einsum("ijk,jk->i", M, P_phi)
+    MP = np.einsum("ijk,jm,kn->imn", M, P_phi, P_phi)
+    return np.outer(m, m) + 2.0 * np.einsum("imn,lmn->il", MP, M)
 
 
 # --- closed loop ----------------------------------------------------------------------------

@@ -16,7 +16,10 @@ Schemes (``scheme``):
 - ``"uncoupled"``: at each GPS fix the INS position and velocity are replaced by the GPS's
   (:func:`lvnav.navigation.ekf.reset_uncoupled`); the position-velocity covariance becomes the
   fix's, and is propagated with the INS error model between fixes. No bias or attitude
-  estimation: the INS runs on raw increments.
+  estimation: the INS runs on raw increments. Its attitude error stays the alignment's (a
+  gyrocompass heading of degrees), where the first-order model misses the error along the
+  thrust: the outputs' covariance adds the second-order term's moment over the increments
+  since the reset (:func:`lvnav.navigation.ekf.second_order_attitude_moment`).
 - ``"loose"``: the receiver's own solution (``gps_solution``, a ``NavSolution`` in L with its 6x6
   covariance, :func:`lvnav.navigation.gps_solution_L.gps_solution_in_L`) updates the filter at
   the receiver's epochs only, with R = ``loose_r_factor`` times the receiver's covariance. The
@@ -25,15 +28,14 @@ Schemes (``scheme``):
 - ``"loose_aggressive"``: as ``"loose"`` at the epochs; between epochs the last fix is
   extrapolated with the INS's specific-force increments and the onboard gravity (the same
   translational step as the INS, over each covariance step) and applied as a loose measurement
-  at every covariance step, with R = ``aggressive_r_factor`` times the fix's whole covariance
-  (not only its white part: the pseudo-updates carry no new information, and the whole
-  covariance keeps their weight small). The
-  extrapolated fix repeats the fix's error (fully correlated with it and with the previous
-  extrapolations), so the default factor is the number of pseudo-updates per GPS period: the
-  information they add per period is then at most that of one more fix. A fix is extrapolated
-  for 1.5 GPS periods at most: without a new fix (a receiver without a fix, an outage, a
-  gated-out fix) the scheme coasts as ``"loose"`` does, because a fix carried on by the INS's
-  own increments for long measures nothing but the INS.
+  at every covariance step. The extrapolated fix repeats the fix's error: its n uses (the
+  update at the epoch and the n - 1 extrapolations of its GPS period) share one white error,
+  so each takes R times n (``aggressive_r_factor``, default n = the covariance steps per GPS
+  period): together they count the fix's information once, as ``"loose"`` does, and the
+  gate tests each use with R itself. A fix is extrapolated over its own GPS period only:
+  without a new fix (a receiver without a fix, an outage, a gated-out fix) the scheme coasts
+  as ``"loose"`` does, because a fix carried on by the INS's own increments measures nothing
+  but the INS.
 - The loose schemes' correlation of the receiver filter's errors: the fix's position error is
   three Gauss-Markov states of the filter (``fix_bias_time_s``), so repeated fixes with the
   same slowly varying error are not averaged as if independent. The receiver's covariance
@@ -127,8 +129,11 @@ def integrated_state_layout(n_states: int, n_slots: int = 0,
         ("t_fix", 1, "s"),  # time of the fix being extrapolated
         ("p_fix_L", 3, "m"),  # the extrapolated fix, at t_cov
         ("v_fix_L", 3, "m/s"),
-        ("R_fix", 36, "SI"),  # the fix's whole covariance (6 x 6, row-major)
+        ("R_fix", 36, "SI"),  # its R, the white part of its covariance (6 x 6, row-major)
         ("fix_bias_sigma_L", 3, "m"),  # the fix-error states' 1-sigma per L axis (nan: unset)
+        ("dS_reset_L", 3, "m"),  # uncoupled: the specific force's position and velocity
+        ("dW_reset_L", 3, "m/s"),  # increments since the last reset, in L
+        ("P_2nd", 36, "SI"),  # uncoupled: their attitude-error second-order moment (6 x 6)
         ("nis_sum", 1, "1"),  # sum of the NIS of the accepted measurements (block, per update)
         ("nis_dof", 1, "1"),  # and of their degrees of freedom
         ("slot_prn", n_slots, "1"),  # PRN of each range-bias channel (0: free), tight
@@ -183,8 +188,9 @@ class IntegratedNavigator(LeafSystem):
       above the pad) and of the rate error (0.5 m, 0.02 m/s);
     - correct_atmosphere: model the ionospheric and tropospheric delays and their rates (tight);
     - loose_r_factor: R of a fix = factor times its covariance (loose schemes, 1);
-    - aggressive_r_factor: R of an extrapolated fix = factor times the fix's covariance;
-      default the number of covariance steps per GPS period;
+    - aggressive_r_factor: the uses n that share a fix's information (``loose_aggressive``:
+      each update with the fix or its extrapolation has R times n); default the number of
+      covariance steps per GPS period;
     - default_fix_sigmas: (m, m/s) per axis, for a fix that carries no covariance;
     - range_bias_channels: tight: range-bias states, one per receiver channel (12; 0: none,
       the signal-in-space error is then white in R);
@@ -301,9 +307,10 @@ class IntegratedNavigator(LeafSystem):
         self._rate_floor = float(rate_sigma_floor_m_s)
         self._atmosphere = bool(correct_atmosphere)
         self._r_loose = float(loose_r_factor)
-        self._r_aggr = (max(1.0, gps_period_s / covariance_period_s - 1.0)
+        self._r_aggr = (max(1.0, round(gps_period_s / covariance_period_s))
                         if aggressive_r_factor is None else float(aggressive_r_factor))
-        self._extrapolate_s = 1.5 * float(gps_period_s)
+        # a fix is extrapolated over its own GPS period only: n - 1 pseudo-updates
+        self._extrapolate_s = float(gps_period_s) - 0.5 * float(covariance_period_s)
         sp, sv = default_fix_sigmas
         self._R_default = np.diag([sp**2] * 3 + [sv**2] * 3)
         offset = float(t0_s) if offset_s is None else float(offset_s)
@@ -498,6 +505,13 @@ class IntegratedNavigator(LeafSystem):
             s[self._S["b_a_B"]] = b_a
             s[self._S["b_g_B"]] = b_g
         self._store_filter(s, x, P)
+        if self._scheme == "uncoupled":  # the attitude error's second-order term since the reset
+            dS = s[self._S["dS_reset_L"]]
+            dW = s[self._S["dW_reset_L"]]
+            dS += dW * dt + Sg
+            dW += W
+            s[self._S["P_2nd"]] = ekf.second_order_attitude_moment(P[ekf.PHI, ekf.PHI], dS,
+                                                                   dW).ravel()
         if (self._scheme == "loose_aggressive" and s[self._I["fix_valid"]] > 0.5
                 and t - s[self._I["t_fix"]] > self._extrapolate_s):
             s[self._I["fix_valid"]] = 0.0  # no fix for too long: stop extrapolating the last
@@ -509,9 +523,10 @@ class IntegratedNavigator(LeafSystem):
             s[self._S["p_fix_L"]] = pf
             s[self._S["v_fix_L"]] = vf
             if pseudo:
-                R = s[self._S["R_fix"]].reshape(6, 6) * self._r_aggr
+                R = s[self._S["R_fix"]].reshape(6, 6)
                 res = ekf.update_loose(x, P, s[self._S["p_L"]], s[self._S["v_L"]],
-                                       np.concatenate([pf, vf]), R, self._gate, self._fix_bias)
+                                       np.concatenate([pf, vf]), R, self._gate, self._fix_bias,
+                                       self._r_aggr)
                 if not res.rejected[0]:
                     s[self._I["n_pseudo"]] += 1.0
                 self._store_filter(s, res.x, res.P)
@@ -573,14 +588,14 @@ class IntegratedNavigator(LeafSystem):
         z = np.concatenate([m.p_L, m.v_L])
         R = (self._R_default if m.covariance is None else np.asarray(m.covariance))
         R = R * self._r_loose
-        R_whole = R
         if self._fix_bias is not None:
             if self._bias_from_fix and not np.isfinite(s[self._S["fix_bias_sigma_L"]][0]):
                 self._seed_fix_bias(s, x, P, R[:3, :3])
             R = R * self._R_white
         if self._scheme == "uncoupled":
             y = z - np.concatenate([p_ref, v_ref])
-            s[self._I["nis_last"]] = float(y @ np.linalg.solve(P[:6, :6] + R, y))
+            P_pv = P[:6, :6] + s[self._S["P_2nd"]].reshape(6, 6)
+            s[self._I["nis_last"]] = float(y @ np.linalg.solve(P_pv + R, y))
             # carry a late fix forward by the INS's own increment over the sample
             pz = m.p_L + (p_now - p_ref)
             vz = m.v_L + (v_now - v_ref)
@@ -588,9 +603,13 @@ class IntegratedNavigator(LeafSystem):
             self._correct(s, p - p_now, v - v_now, np.zeros(3))
             x[:6] = 0.0
             self._store_filter(s, x, P)
+            s[self._S["dS_reset_L"]] = 0.0
+            s[self._S["dW_reset_L"]] = 0.0
+            s[self._S["P_2nd"]] = 0.0
             s[self._I["n_used"]] += 1.0
             return
-        res = ekf.update_loose(x, P, p_ref, v_ref, z, R, self._gate, self._fix_bias)
+        uses = self._r_aggr if self._scheme == "loose_aggressive" else 1.0
+        res = ekf.update_loose(x, P, p_ref, v_ref, z, R, self._gate, self._fix_bias, uses)
         s[self._I["nis_last"]] = float(res.nis[0])
         self._add_nis(s, res)
         s[self._I["n_used"]] += res.n_accepted
@@ -601,7 +620,7 @@ class IntegratedNavigator(LeafSystem):
             s[self._I["t_fix"]] = t
             s[self._S["p_fix_L"]] = m.p_L + (p_now - p_ref)
             s[self._S["v_fix_L"]] = m.v_L + (v_now - v_ref)
-            s[self._S["R_fix"]] = R_whole.ravel()
+            s[self._S["R_fix"]] = R.ravel()
         self._feedback(s)
 
     def _seed_fix_bias(self, s, x, P, P_fix_pp):
@@ -714,7 +733,7 @@ class IntegratedNavigator(LeafSystem):
     def _calc_nav(self, context, output):
         s = context.get_discrete_state(self._state).get_value()
         S = self._S
-        P = s[S["P"]].reshape(self._n, self._n)[:6, :6]
+        P = s[S["P"]].reshape(self._n, self._n)[:6, :6] + s[S["P_2nd"]].reshape(6, 6)
         output.set_value(msg.NavSolution.make(
             s[self._I["t"]], s[S["p_L"]], s[S["v_L"]], s[S["q_LB"]], s[S["w_IB_B"]],
             source=self._scheme, covariance=P))
@@ -722,7 +741,8 @@ class IntegratedNavigator(LeafSystem):
     def _calc_status(self, context, output):
         s = context.get_discrete_state(self._state).get_value()
         Pf = s[self._S["P"]]
-        d = np.sqrt(np.maximum(Pf[:6 * (self._n + 1):self._n + 1], 0.0))
+        d = np.sqrt(np.maximum(Pf[:6 * (self._n + 1):self._n + 1]
+                               + s[self._S["P_2nd"]][::7], 0.0))
         xs = self._S["x"].start
         clock = ((s[xs + ekf.CLOCK], s[xs + ekf.CLOCK_DRIFT])
                  if self._tight and s[self._I["clock_init"]] > 0.5 else (math.nan, math.nan))
