@@ -869,9 +869,11 @@ def second_order_attitude_moment(P_phi, dS_L, dW_L) -> np.ndarray:
         for i in range(3):
             M[3 * block + i] = 0.25 * (np.outer(eye[i], v) + np.outer(v, eye[i])) \
                 - 0.5 * v[i] * eye
-    m = np.einsum("ijk,jk->i", M, P_phi)
-    MP = np.einsum("ijk,jm,kn->imn", M, P_phi, P_phi)
-    return np.outer(m, m) + 2.0 * np.einsum("imn,lmn->il", MP, M)
+    # with A_i = M_i P: m_i = tr(A_i), and sum M_ijk P_jm P_kn M_lmn = tr(A_i A_l)
+    A = M @ P_phi
+    m = np.trace(A, axis1=1, axis2=2)
+    T = A.reshape(6, 9) @ A.transpose(0, 2, 1).reshape(6, 9).T
+    return np.outer(m, m) + 2.0 * T
 
 
 # --- closed loop ----------------------------------------------------------------------------
