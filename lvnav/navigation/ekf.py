@@ -843,7 +843,7 @@ def second_order_attitude_moment(P_phi, dS_L, dW_L) -> np.ndarray:
     velocity error they leave is (exp([phi x]) - I) dW = phi x dW + 1/2 phi x (phi x dW) + ...
     The error-state model keeps the first term. The second grows with phi^2: for an
     attitude the filter never corrects (the uncoupled scheme flies on the alignment's
-    degrees of heading error) it is a tenth of the first, and always of the same sign.
+    degrees of heading error) it is up to a tenth of the first, and always of one sign.
     With phi ~ N(0, P_phi) (held constant over dW's interval), e = 1/2 [phi x (phi x dS);
     phi x (phi x dW)] has zero correlation with the first-order (odd) terms, and by Isserlis'
     theorem
