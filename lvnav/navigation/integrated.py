@@ -307,7 +307,7 @@ class IntegratedNavigator(LeafSystem):
         self._rate_floor = float(rate_sigma_floor_m_s)
         self._atmosphere = bool(correct_atmosphere)
         self._r_loose = float(loose_r_factor)
-        self._r_aggr = (max(1.0, round(gps_period_s / covariance_period_s))
+        self._fix_uses = (max(1.0, round(gps_period_s / covariance_period_s))
                         if aggressive_r_factor is None else float(aggressive_r_factor))
         # a fix is extrapolated over its own GPS period only: n - 1 pseudo-updates
         self._extrapolate_s = float(gps_period_s) - 0.5 * float(covariance_period_s)
@@ -526,7 +526,7 @@ class IntegratedNavigator(LeafSystem):
                 R = s[self._S["R_fix"]].reshape(6, 6)
                 res = ekf.update_loose(x, P, s[self._S["p_L"]], s[self._S["v_L"]],
                                        np.concatenate([pf, vf]), R, self._gate, self._fix_bias,
-                                       self._r_aggr)
+                                       self._fix_uses)
                 if not res.rejected[0]:
                     s[self._I["n_pseudo"]] += 1.0
                 self._store_filter(s, res.x, res.P)
@@ -608,7 +608,7 @@ class IntegratedNavigator(LeafSystem):
             s[self._S["P_2nd"]] = 0.0
             s[self._I["n_used"]] += 1.0
             return
-        uses = self._r_aggr if self._scheme == "loose_aggressive" else 1.0
+        uses = self._fix_uses if self._scheme == "loose_aggressive" else 1.0
         res = ekf.update_loose(x, P, p_ref, v_ref, z, R, self._gate, self._fix_bias, uses)
         s[self._I["nis_last"]] = float(res.nis[0])
         self._add_nis(s, res)
@@ -742,7 +742,7 @@ class IntegratedNavigator(LeafSystem):
         s = context.get_discrete_state(self._state).get_value()
         Pf = s[self._S["P"]]
         d = np.sqrt(np.maximum(Pf[:6 * (self._n + 1):self._n + 1]
-                               + s[self._S["P_2nd"]][::7], 0.0))
+                               + s[self._S["P_2nd"]].reshape(6, 6).diagonal(), 0.0))
         xs = self._S["x"].start
         clock = ((s[xs + ekf.CLOCK], s[xs + ekf.CLOCK_DRIFT])
                  if self._tight and s[self._I["clock_init"]] > 0.5 else (math.nan, math.nan))
