@@ -252,15 +252,28 @@ def pad_rest_measurands(scenario: Scenario, frame: LaunchFrame) -> tuple[np.ndar
     return R_LtB.T @ f_Lt, R_LtB.T @ w_Lt
 
 
-def alignment_sigmas_L(accel: AccelerometerGrade, gyro: GyroGrade, latitude_deg: float):
-    """The attitude 1-sigma the pad alignment leaves, per axis of L (rad): the level errors
-    about X_L and Z_L from the accelerometer bias (b / g) and the azimuth about Y_L from the
-    east gyro bias (b / (omega_E cos lat)), the closed forms of lvnav.navigation.alignment,
-    doubled to cover the misalignments, the noise and the small-angle limit of the filter."""
-    level = accel.bias_si / G0_M_S2
-    azimuth = gyro.bias_si / (OMEGA_E_RAD_S * math.cos(math.radians(latitude_deg)))
+def alignment_sigmas_L(accel: AccelerometerGrade, gyro: GyroGrade, latitude_deg: float,
+                       alignment_time_s: float):
+    """The attitude 1-sigma the pad alignment leaves, per axis of L (rad), from the error
+    budget of vector matching over ``alignment_time_s`` (lvnav.navigation.alignment):
+
+    - the level errors about X_L and Z_L: the accelerometer's constant and correlated biases
+      and its velocity random walk over the averaging time, over g, with the triad's
+      misalignment added in quadrature (it tilts the measured gravity directly);
+    - the azimuth about Y_L: everything the east gyro reads on the pad over the east Earth
+      rate's absence, over omega_E cos(lat): its constant and correlated drift, its drift
+      from 1 g along the vertical X_B (g-sensitivity) and its angle random walk over the
+      averaging time. The correlated terms' times (300 s) are as long as the averaging, so
+      they count whole.
+    """
+    T = float(alignment_time_s)
+    level = math.sqrt(accel.bias_si**2 + accel.markov_sigma_si**2 + accel.vrw_si**2 / T) / G0_M_S2
+    level = math.hypot(level, math.radians(accel.misalignment_arcsec / 3600.0))
+    drift = math.sqrt(gyro.bias_si**2 + gyro.markov_sigma_si**2
+                      + (gyro.g_sensitivity_si * G0_M_S2) ** 2 + gyro.arw_si**2 / T)
+    azimuth = drift / (OMEGA_E_RAD_S * math.cos(math.radians(latitude_deg)))
     floor = 1e-5  # an error-free grade still starts with some attitude uncertainty
-    return [2.0 * max(level, floor), 2.0 * max(azimuth, floor), 2.0 * max(level, floor)]
+    return [max(level, floor), max(azimuth, floor), max(level, floor)]
 
 
 def add_strapdown_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
@@ -299,7 +312,8 @@ def add_strapdown_navigation(builder: DiagramBuilder, scenario: Scenario, plant,
                 onboard, frame, scenario.integration, accel, gyro, p0, v0, alignment.q_LB, start,
                 period_s=period, offset_s=start,
                 gps_period_s=clock.period_s(r.onboard_clock_hz, r.gps_hz),
-                sigma_phi0_rad=alignment_sigmas_L(accel, gyro, site.latitude_deg)))
+                sigma_phi0_rad=alignment_sigmas_L(accel, gyro, site.latitude_deg,
+                                                  ins.alignment_time_s)))
         builder.Connect(plant.GetOutputPort("sensed_integrals"),
                         imu.GetInputPort("sensed_integrals"))
         builder.Connect(imu.GetOutputPort("measurement"), nav.GetInputPort("imu_measurement"))

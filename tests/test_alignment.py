@@ -166,3 +166,32 @@ def test_mean_rates_from_increments():
     f, w = mean_rates_from_increments(dv, dth, 0.01)
     np.testing.assert_allclose(f, [1.0, -2.0, 9.78], rtol=1e-14)
     np.testing.assert_allclose(w, [1e-5, 2e-5, -3e-5], rtol=1e-14)
+
+
+def test_error_budget_matches_the_alignment_of_drawn_imus():
+    """Reference: sampling. 400 StrapdownImus of the default grades, each with its own drawn
+    errors (bias, correlated drift, scale factor, misalignment, g-sensitivity, noise), aligned
+    from 300 s of samples at rest: the spread of the level and azimuth errors is the error
+    budget of ``lvnav.diagram.alignment_sigmas_L`` (400 runs: the sample std is within
+    4 / sqrt(800) = 14 % of the truth, so 15 %). The azimuth budget is 1.5 times the
+    gyro bias's closed form alone: the correlated drift and the drift under 1 g count too."""
+    from lvnav.diagram import alignment_sigmas_L
+    from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
+    from lvnav.sensors.strapdown_imu import StrapdownImu
+
+    accel, gyro = AccelerometerGrade(), GyroGrade()
+    T, h = 300.0, 0.1
+    f_B, w_B = _sensed()
+    runs = 400
+    errors = np.empty((runs, 3))
+    for i in range(runs):
+        imu = StrapdownImu(accel, gyro, h, np.random.default_rng([11, i]))
+        dv, dth = imu.samples_at_rest(f_B, w_B, round(T / h), np.random.default_rng([12, i]))
+        f_mean, w_mean = mean_rates_from_increments(dv, dth, h)
+        a = align_by_vector_matching(f_mean, w_mean, LAT, LON, AZ)
+        errors[i] = attitude_error_L(a.R_LB, R_LtB)
+    sigma = alignment_sigmas_L(accel, gyro, math.degrees(LAT), T)
+    rms = np.sqrt(np.mean(errors**2, axis=0))
+    np.testing.assert_allclose(rms, sigma, rtol=0.15)
+    closed_form = gyro.bias_si / (OMEGA_E_RAD_S * math.cos(LAT))
+    assert sigma[1] > 1.4 * closed_form
