@@ -306,3 +306,50 @@ def test_invalid_before_the_first_epoch():
     nav.get_input_port().FixValue(ctx, AbstractValue.Make(msg.GPS_OBSERVABLES_NONE))
     sol = nav.get_output_port().Eval(ctx)
     assert not sol.valid and sol.source == "none"
+
+
+@pytest.fixture(scope="module")
+def climbing_receivers():
+    """40 receivers, each with its own errors of the broadcast orbits and clocks (a
+    constellation drawn per receiver, the default ``EphemerisErrorSigmas``), of the broadcast
+    ionosphere and troposphere models and its thermal noise, on the same track: a climb at
+    constant velocity from 10 km, 120 epochs at 1 s. Returns (truth p_E per epoch, the list
+    of each receiver's observables)."""
+    nav = read_navigation_file(gnss_path("brdc1820.10n"))
+    n = 120
+    t = np.arange(n, dtype=float)
+    v = R_EN @ np.array([300.0, 200.0, 400.0])
+    p = geodetic_to_ecef(KOUROU[0], KOUROU[1], 10e3) + t[:, None] * v
+    params = dataclasses.replace(ReceiverParameters(), multipath_enabled=False)
+    runs = []
+    for seed in range(40):
+        sky = GpsConstellationModel(nav, *EPOCH, exclude_prns=(1,),
+                                    rng=np.random.default_rng([7, seed]))
+        runs.append([o for o, _ in _epochs(sky, params, t, p, np.tile(v, (n, 1)), seed=seed)])
+    return p, runs
+
+
+@pytest.mark.parametrize("channels", [12, 0])
+def test_filter_covariance_stays_honest_with_constant_range_errors(climbing_receivers,
+                                                                   channels):
+    """Reference: the chi-square bounds of the average NEES over 40 independent receivers
+    (Bar-Shalom, Li and Kirubarajan 2001, section 5.4.2: 40 times it is chi-square with 120
+    dof). The broadcast orbits' and clocks' errors and the atmosphere models' errors stay
+    the same from epoch to epoch; the filter with them as states (12 channels) ends its 120
+    epochs with a covariance that covers its error. The 8-state filter takes them as white
+    noise (URE 1 m: the same budget) and averages them away: its average NEES is far above
+    the upper bound."""
+    p, runs = climbing_receivers
+    nees = []
+    for observables in runs:
+        kf = GpsPvtFilter(range_bias_channels=channels, ure_sigma_m=0.5 if channels else 1.0)
+        for obs in observables:
+            sol = kf.step(obs)
+        assert sol.valid
+        e = sol.p_E - p[-1]
+        nees.append(e @ np.linalg.solve(sol.covariance[:3, :3], e))
+    lower, upper = chi2.ppf([0.025, 0.975], 120) / 40
+    if channels:
+        assert lower < np.mean(nees) < upper
+    else:
+        assert np.mean(nees) > upper

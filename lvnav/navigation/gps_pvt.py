@@ -19,11 +19,13 @@ inertial velocity in E at reception, I the broadcast Klobuchar delay scaled by t
 height factor and T the Saastamoinen delay at the estimated position (each optional). The
 pseudorange-rate partials with respect to position (about 2e-4 (m/s)/m) are neglected.
 
-Covariance and DOPs: the pseudorange weights are 1 / (sigma_thermal^2 + URE^2 + (s_I I)^2 +
-(s_T T)^2), with the thermal sigma the receiver reports from C/N0, URE a budget for the signal
-in space (broadcast orbits and clocks) and multipath, and s_I, s_T the relative errors of the
-broadcast ionosphere and troposphere models times the delays they predict; the DOPs are the
-unit-weight ones of the geometry used, position in the local ENU frame.
+Covariance and DOPs: the least squares' pseudorange weights are 1 / (sigma_thermal^2 + URE^2 +
+(s_I I)^2 + (s_T T)^2), with the thermal sigma the receiver reports from C/N0, URE a budget for
+the signal in space (broadcast orbits and clocks) and multipath, and s_I, s_T the relative
+errors of the broadcast ionosphere and troposphere models times the delays they predict: right
+for one epoch. The Kalman filter sees the same errors epoch after epoch, and carries them as
+states (:class:`GpsPvtFilter`). The DOPs are the unit-weight ones of the geometry used,
+position in the local ENU frame.
 
 Imports: only the GPS user algorithms of :mod:`lvnav.sensors.gps` (IS-GPS-200 constants, the
 Klobuchar and Saastamoinen models, the Chapman height factor, the DOP of a geometry and the
@@ -53,6 +55,9 @@ N_STATES = 8
 """x = (p_E (3) m, v_E (3) m/s, c * clock bias m, c * clock drift m/s)."""
 
 _P, _V, _B, _D = slice(0, 3), slice(3, 6), 6, 7
+_KI, _KT, _SIS0 = 8, 9, 10
+"""The augmented filter's states after the eight: k_I and k_T, the broadcast ionosphere's and
+troposphere's relative errors, then one signal-in-space range bias (m) per channel."""
 _NAN5 = (float("nan"),) * 5
 
 
@@ -325,24 +330,33 @@ def transition(dt_s):
 
 def kf_predict(x, P, dt_s, acceleration_psd_m2_s3, clock_h0, clock_h_minus2, a_E=None):
     """Kalman prediction over dt: (x, P). ``a_E`` (m/s^2 in E, optional) is a known
-    acceleration over the step (an INS's, for the paper's "aggressive" loose scheme)."""
-    F = transition(dt_s)
+    acceleration over the step (an INS's, for the paper's "aggressive" loose scheme). States
+    after the eight (the augmented filter's) are random constants."""
+    n = np.asarray(x).size
+    F = np.eye(n)
+    F[:N_STATES, :N_STATES] = transition(dt_s)
     x_new = F @ np.asarray(x, dtype=float)
     if a_E is not None:
         a = np.asarray(a_E, dtype=float)
         x_new[_P] += 0.5 * a * dt_s * dt_s
         x_new[_V] += a * dt_s
-    P_new = F @ P @ F.T + pv_clock_process_noise(dt_s, acceleration_psd_m2_s3, clock_h0,
-                                                 clock_h_minus2)
+    P_new = F @ P @ F.T
+    P_new[:N_STATES, :N_STATES] += pv_clock_process_noise(dt_s, acceleration_psd_m2_s3,
+                                                          clock_h0, clock_h_minus2)
     return x_new, 0.5 * (P_new + P_new.T)
 
 
 def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_model_sigma=0.5,
               tropo_model_sigma=0.05, gate_sigma=None, correct_ionosphere=True,
-              correct_troposphere=True):
+              correct_troposphere=True, channel=None, sis_sigma_m=0.0):
     """Extended Kalman update with the pseudoranges and rates of one epoch (Joseph form).
-    The measurement sigmas are ``_sigmas``'s: thermal, URE and the atmosphere models' residuals
-    (the model sigmas times the modelled delays and their rates).
+
+    The 8-state filter (x of 8): the measurement sigmas are ``_sigmas``'s, thermal, URE and
+    the atmosphere models' residuals (the model sigmas times the modelled delays and their
+    rates), white. The augmented filter (x of 10 + channels, ``_KI``...): k_I, k_T and the
+    satellite's range bias (``channel[i]``, its slot, or -1 for none: then sis_sigma_m joins
+    its white sigma) are states, h adds k_I I + k_T T + b_i to the range and -k_I Idot +
+    k_T Tdot to the rate, and the white sigmas are thermal and URE only.
 
     Returns (x, P, n_used): with ``gate_sigma``, a measurement whose innovation exceeds
     gate_sigma times its predicted sigma is rejected (its satellite's range and rate both).
@@ -350,15 +364,30 @@ def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_mod
     n = len(obs)
     if n == 0:
         return x, P, 0
+    x = np.asarray(x, dtype=float)
+    m = x.size
     iono, tropo = atmospheric_corrections(obs, x[_P], correct_ionosphere, correct_troposphere)
     d_iono, d_tropo = atmospheric_rates(obs, x[_P], x[_V], correct_ionosphere,
                                         correct_troposphere)
     P_hat, Pdot_hat, H_P, H_D, _ = predicted_measurements(obs, x, iono, tropo, d_iono, d_tropo)
-    s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s,
-                       (iono_model_sigma, tropo_model_sigma), iono, tropo, d_iono, d_tropo)
+    H = np.zeros((2 * n, m))
+    H[:n, :N_STATES] = H_P
+    H[n:, :N_STATES] = H_D
+    if m > N_STATES:
+        s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s)
+        ch = np.full(n, -1) if channel is None else np.asarray(channel, dtype=int)
+        has = ch >= 0
+        s_p = np.where(has, s_p, np.hypot(s_p, sis_sigma_m))
+        H[:n, _KI], H[:n, _KT] = iono, tropo
+        H[n:, _KI], H[n:, _KT] = -d_iono, d_tropo
+        H[np.flatnonzero(has), _SIS0 + ch[has]] = 1.0
+        P_hat = P_hat + x[_KI] * iono + x[_KT] * tropo + np.where(has, x[_SIS0 + ch], 0.0)
+        Pdot_hat = Pdot_hat - x[_KI] * d_iono + x[_KT] * d_tropo
+    else:
+        s_p, s_d = _sigmas(obs, ure_sigma_m, rate_sigma_floor_m_s,
+                           (iono_model_sigma, tropo_model_sigma), iono, tropo, d_iono, d_tropo)
     y = np.concatenate([np.asarray(obs.pseudorange_m) - P_hat,
                         np.asarray(obs.pseudorange_rate_m_s) - Pdot_hat])
-    H = np.vstack([H_P, H_D])
     r = np.concatenate([s_p, s_d]) ** 2
     keep = np.ones(n, dtype=bool)
     if gate_sigma is not None:
@@ -371,47 +400,73 @@ def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_mod
         y, H, r = y[rows], H[rows], r[rows]
     S = H @ P @ H.T + np.diag(r)
     K = np.linalg.solve(S, H @ P).T
-    x_new = np.asarray(x, dtype=float) + K @ y
-    I_KH = np.eye(N_STATES) - K @ H
+    x_new = x + K @ y
+    I_KH = np.eye(m) - K @ H
     P_new = I_KH @ P @ I_KH.T + (K * r) @ K.T
     return x_new, 0.5 * (P_new + P_new.T), int(keep.sum())
 
 
 class GpsPvtFilter:
-    """The receiver's position-velocity-clock Kalman filter (8 states, in E).
+    """The receiver's position-velocity-clock Kalman filter (in E), with the slowly varying
+    range errors as states.
 
     Dynamics: constant velocity in E driven by white acceleration of PSD q_a per axis (a
     launcher needs a large q_a, 100 m^2/s^3 by default: thrust, gravity and the Coriolis and
     centrifugal terms of E are all "unknown" acceleration to it), and the two-state clock of
     the receiver's oscillator (its Allan parameters). Measurements: the epoch's pseudoranges
-    and rates (``kf_update``). Initialization: the least-squares PVT of the first epoch with at
-    least four satellites, with its covariance. The filter keeps running on fewer satellites
-    (its prediction, and the lines of sight it still has), but reports a *fix* (``valid``) only
-    at an epoch that used four or more: below that a receiver reports dead reckoning, which a
-    loosely coupled INS must not take as a measurement.
+    and rates (``kf_update``).
+
+    The range errors that stay the same epoch after epoch are states, random constants (the
+    augmented filter, ``range_bias_channels`` > 0): k_I and k_T, the broadcast ionosphere's and
+    troposphere's relative errors (common to all satellites), and one signal-in-space bias per
+    channel (the broadcast orbit and clock of the satellite it tracks, ``sis_sigma_m``; a
+    channel that takes a new satellite starts again from that prior). As white noise they
+    would be averaged over the epochs, mostly through the slow clock states, and the fix's
+    covariance would shrink well below its error (VV01 ascent, seed 14: 1.6 m of sigma for 9 m
+    of error). With ``range_bias_channels`` 0 the filter has its eight states and takes them
+    as white (``ure_sigma_m`` then covers the signal in space as well).
+
+    Initialization: at the first epoch with at least four satellites, the least-squares PVT
+    is the linearization point and the filter's first update starts from a wide prior about
+    it, so that the first covariance holds the correlations of the fix with the range-error
+    states. The filter keeps running on fewer satellites (its prediction, and the lines of
+    sight it still has), but reports a *fix* (``valid``) only at an epoch that used four or
+    more: below that a receiver reports dead reckoning, which a loosely coupled INS must not
+    take as a measurement.
     """
 
+    # the first update's prior about the least-squares point (1-sigma, m and m/s)
+    _WIDE_POSITION_M = 1.0e3
+    _WIDE_VELOCITY_M_S = 1.0e2
+
     def __init__(self, acceleration_psd_m2_s3: float = 100.0, clock_h0: float = TCXO.h0,
-                 clock_h_minus2: float = TCXO.h_minus2, ure_sigma_m: float = 1.0,
+                 clock_h_minus2: float = TCXO.h_minus2, ure_sigma_m: float = 0.5,
                  rate_sigma_floor_m_s: float = 0.02, gate_sigma: float | None = None,
                  correct_ionosphere: bool = True, correct_troposphere: bool = True,
-                 iono_model_sigma: float = 0.5, tropo_model_sigma: float = 0.05):
+                 iono_model_sigma: float = 0.5, tropo_model_sigma: float = 0.05,
+                 range_bias_channels: int = 12, sis_sigma_m: float = 1.0):
         """
         Args:
             acceleration_psd_m2_s3: q_a, the white acceleration's PSD per axis, m^2/s^3.
             clock_h0, clock_h_minus2: the receiver oscillator's Allan parameters (s, 1/s).
-            ure_sigma_m: user range error budget added to the thermal sigmas, m (the signal
-                in space: the broadcast orbits and clocks, about 1 m).
+            ure_sigma_m: the white part of the range error added to the thermal sigmas, m
+                (multipath above the pad, the atmosphere's small-scale residuals; 0.5).
             rate_sigma_floor_m_s: added to the rate sigmas, m/s.
             iono_model_sigma, tropo_model_sigma: the relative errors of the broadcast
                 ionosphere (Klobuchar corrects about half of the delay: 0.5) and of the
-                troposphere model (0.05); each modelled delay times its sigma joins the
-                pseudorange's sigma (and its rate the rate's), so the fix's covariance covers
-                the atmosphere's residuals. They are common to all satellites and constant in
-                time; a white sigma per measurement is the receiver's approximation.
+                troposphere model (0.05): the prior sigmas of k_I and k_T (the 8-state
+                filter: each modelled delay times its sigma joins the white sigma).
             gate_sigma: innovation gate (None: no gating).
             correct_ionosphere, correct_troposphere: apply the broadcast delay models.
+            range_bias_channels: signal-in-space bias states, one per receiver channel (12;
+                0: the 8-state filter).
+            sis_sigma_m: the signal-in-space range error per satellite, m (1.0: the
+                broadcast orbit and clock, ``EphemerisErrorSigmas``): the range biases'
+                prior sigma (unused by the 8-state filter: give it a ure_sigma_m that
+                covers the signal in space, 1 m).
         """
+        if range_bias_channels < 0:
+            raise ValueError(f"range_bias_channels must be >= 0, got {range_bias_channels}")
         self.acceleration_psd_m2_s3 = float(acceleration_psd_m2_s3)
         self.clock_h0 = float(clock_h0)
         self.clock_h_minus2 = float(clock_h_minus2)
@@ -422,23 +477,60 @@ class GpsPvtFilter:
         self.correct_troposphere = bool(correct_troposphere)
         self.iono_model_sigma = float(iono_model_sigma)
         self.tropo_model_sigma = float(tropo_model_sigma)
+        self.range_bias_channels = int(range_bias_channels)
+        self.sis_sigma_m = float(sis_sigma_m)
         self.reset()
+
+    @property
+    def n_states(self) -> int:
+        """8, or 10 plus the channels for the augmented filter."""
+        c = self.range_bias_channels
+        return N_STATES if c == 0 else _SIS0 + c
+
+    def like(self) -> GpsPvtFilter:
+        """A new filter with this one's parameters and no estimate."""
+        return GpsPvtFilter(self.acceleration_psd_m2_s3, self.clock_h0, self.clock_h_minus2,
+                            self.ure_sigma_m, self.rate_sigma_floor_m_s, self.gate_sigma,
+                            self.correct_ionosphere, self.correct_troposphere,
+                            self.iono_model_sigma, self.tropo_model_sigma,
+                            self.range_bias_channels, self.sis_sigma_m)
 
     def reset(self):
         """Forget the estimate (the next step initializes from least squares)."""
-        self.x = np.zeros(N_STATES)
-        self.P = np.zeros((N_STATES, N_STATES))
+        n = self.n_states
+        self.x = np.zeros(n)
+        self.P = np.zeros((n, n))
+        self.slot_prn = np.zeros(self.range_bias_channels, dtype=int)
         self.t_s = float("nan")
         self.initialized = False
         self.n_used = 0
         self.dops = _NAN5
 
-    def initialize(self, t_s: float, x, P):
-        """Set the estimate at t_s: x (8,), P (8, 8)."""
-        self.x = np.array(x, dtype=float)
-        self.P = np.array(P, dtype=float)
+    def initialize(self, t_s: float, x, P, slot_prn=None):
+        """Set the estimate at t_s: the whole state (x (n,), P (n, n), the channels' PRNs, 0
+        for a free one), or x (8,), P (8, 8) with the range-error states at their priors."""
+        x = np.asarray(x, dtype=float)
+        P = np.asarray(P, dtype=float)
+        n = self.n_states
+        if x.size == n:
+            self.x, self.P = x.copy(), P.copy()
+        elif x.size == N_STATES:
+            self.x = np.zeros(n)
+            self.P = np.diag(self._prior_variances())
+            self.x[:N_STATES] = x
+            self.P[:N_STATES, :N_STATES] = P
+        else:
+            raise ValueError(f"x must have {N_STATES} or {n} states, got {x.size}")
+        self.slot_prn = (np.zeros(self.range_bias_channels, dtype=int) if slot_prn is None
+                         else np.asarray(slot_prn, dtype=int).copy())
         self.t_s = float(t_s)
         self.initialized = True
+
+    def _prior_variances(self) -> np.ndarray:
+        """The priors of the states after the eight (k_I, k_T, the range biases)."""
+        c = self.range_bias_channels
+        return np.array([0.0] * N_STATES + [self.iono_model_sigma**2, self.tropo_model_sigma**2]
+                        + [self.sis_sigma_m**2] * c)[:self.n_states]
 
     def predict(self, t_s: float, a_E=None):
         """Propagate the estimate to t_s (``kf_predict``)."""
@@ -448,14 +540,44 @@ class GpsPvtFilter:
                                         self.clock_h0, self.clock_h_minus2, a_E)
             self.t_s = float(t_s)
 
+    def _channels(self, observables) -> np.ndarray | None:
+        """Each tracked satellite's range-bias slot (-1: none free); a slot that takes a new
+        satellite restarts from its prior, uncorrelated with the rest."""
+        c = self.range_bias_channels
+        if c == 0:
+            return None
+        prns = np.asarray(observables.prn, dtype=int)
+        channel = np.full(prns.size, -1)
+        for i, prn in enumerate(prns):
+            hit = np.flatnonzero(self.slot_prn == prn)
+            if hit.size:
+                channel[i] = hit[0]
+        tracked = set(prns.tolist())
+        for i in np.flatnonzero(channel < 0):
+            free = [j for j in range(c)
+                    if self.slot_prn[j] == 0 or self.slot_prn[j] not in tracked]
+            if not free:
+                break
+            j = free[0]
+            self.slot_prn[j] = prns[i]
+            channel[i] = j
+            k = _SIS0 + j
+            self.x[k] = 0.0
+            self.P[k, :] = 0.0
+            self.P[:, k] = 0.0
+            self.P[k, k] = self.sis_sigma_m**2
+        return channel
+
     def update(self, observables) -> int:
         """Update with one epoch (at the filter's time); returns the satellites used."""
+        channel = self._channels(observables)
         self.x, self.P, self.n_used = kf_update(
             self.x, self.P, observables, ure_sigma_m=self.ure_sigma_m,
             rate_sigma_floor_m_s=self.rate_sigma_floor_m_s,
             iono_model_sigma=self.iono_model_sigma, tropo_model_sigma=self.tropo_model_sigma,
             gate_sigma=self.gate_sigma, correct_ionosphere=self.correct_ionosphere,
-            correct_troposphere=self.correct_troposphere)
+            correct_troposphere=self.correct_troposphere, channel=channel,
+            sis_sigma_m=self.sis_sigma_m)
         self.dops = geometry_dops(observables, self.x[_P])
         return self.n_used
 
@@ -471,8 +593,14 @@ class GpsPvtFilter:
                                        correct_troposphere=self.correct_troposphere)
             if not result.solution.valid:
                 return _invalid(obs, source="gps_kf")
-            self.initialize(obs.t_s, state_of(result.solution), result.solution.covariance)
-            self.n_used = len(obs)
+            if self.range_bias_channels == 0:
+                self.initialize(obs.t_s, state_of(result.solution), result.solution.covariance)
+                self.n_used = len(obs)
+            else:  # the first update from a wide prior about the least-squares point
+                wp, wv = self._WIDE_POSITION_M**2, self._WIDE_VELOCITY_M_S**2
+                P0 = np.diag([wp] * 3 + [wv] * 3 + [wp, wv])
+                self.initialize(obs.t_s, state_of(result.solution), P0)
+                self.update(obs)
             self.dops = geometry_dops(obs, self.x[_P])
         else:
             self.predict(obs.t_s, a_E)
@@ -480,24 +608,29 @@ class GpsPvtFilter:
         return self.solution(obs)
 
     def solution(self, observables=None) -> msg.GpsSolution:
-        """The estimate as a ``GpsSolution`` (its time and GPS time from ``observables``)."""
+        """The estimate as a ``GpsSolution`` (its time and GPS time from ``observables``),
+        with the 8-state marginal of the covariance."""
         week = 0 if observables is None else observables.gps_week
         seconds = 0.0 if observables is None else observables.gps_seconds
         return msg.GpsSolution.make(self.t_s, week, seconds, self.x[_P], self.x[_V],
-                                    self.x[_B] / C, self.x[_D] / C, self.P, self.dops,
+                                    self.x[_B] / C, self.x[_D] / C,
+                                    self.P[:N_STATES, :N_STATES], self.dops,
                                     self.n_used, valid=self.initialized and self.n_used >= 4,
                                     source="gps_kf")
 
 
-# the navigator's discrete state
+# the navigator's discrete state: [t_s, valid (the estimator holds a state), n_satellites,
+# gps_week, gps_seconds, DOPs (5), fix (the last epoch gave a fix), x (n), P (n x n, row
+# major), the range-bias channels' PRNs (c)]
 _S_T, _S_VALID, _S_N, _S_WEEK, _S_SECONDS = 0, 1, 2, 3, 4
 _S_DOPS = slice(5, 10)
-_S_X = slice(10, 18)
-_S_P = slice(18, 82)
-_S_FIX = 82
-NAVIGATOR_STATE_SIZE = 83
-"""[t_s, valid (the estimator holds a state), n_satellites, gps_week, gps_seconds, DOPs (5),
-x (8), P (64, row major), fix (the last epoch gave a fix)]."""
+_S_FIX = 10
+_S_X0 = 11
+
+
+def navigator_state_size(n_states: int = N_STATES, channels: int = 0) -> int:
+    """The size of a :class:`GpsNavigator`'s discrete state for an n-state estimator."""
+    return _S_X0 + n_states + n_states * n_states + channels
 
 
 class GpsNavigator(LeafSystem):
@@ -559,7 +692,10 @@ class GpsNavigator(LeafSystem):
                         tropo_model_sigma=self._template.tropo_model_sigma,
                         correct_ionosphere=correct_ionosphere,
                         correct_troposphere=correct_troposphere)
-        x0 = np.zeros(NAVIGATOR_STATE_SIZE)
+        kf = mode == "kf"
+        self._n = self._template.n_states if kf else N_STATES
+        x0 = np.zeros(navigator_state_size(self._n,
+                                           self._template.range_bias_channels if kf else 0))
         x0[_S_T] = np.nan
         x0[_S_DOPS] = np.nan
         self._obs = self.DeclareAbstractInputPort(
@@ -575,14 +711,23 @@ class GpsNavigator(LeafSystem):
         return self._mode
 
     def _filter_from(self, s) -> GpsPvtFilter:
-        f = self._template
-        kf = GpsPvtFilter(f.acceleration_psd_m2_s3, f.clock_h0, f.clock_h_minus2,
-                          f.ure_sigma_m, f.rate_sigma_floor_m_s, f.gate_sigma,
-                          f.correct_ionosphere, f.correct_troposphere, f.iono_model_sigma,
-                          f.tropo_model_sigma)
+        kf = self._template.like()
         if s[_S_VALID] > 0.5:
-            kf.initialize(s[_S_T], s[_S_X], s[_S_P].reshape(8, 8))
+            x, P, slots = self._unpack(s)
+            kf.initialize(s[_S_T], x, P, slots)
         return kf
+
+    def _unpack(self, s):
+        n = self._n
+        x = s[_S_X0:_S_X0 + n]
+        P = s[_S_X0 + n:_S_X0 + n + n * n].reshape(n, n)
+        return x, P, s[_S_X0 + n + n * n:].astype(int)
+
+    def _pack(self, s, x, P, slots=()):
+        n = self._n
+        s[_S_X0:_S_X0 + n] = x
+        s[_S_X0 + n:_S_X0 + n + n * n] = np.asarray(P).reshape(-1)
+        s[_S_X0 + n + n * n:] = slots
 
     def _update(self, context, discrete_state):
         obs = self._obs.Eval(context)
@@ -594,7 +739,7 @@ class GpsNavigator(LeafSystem):
             sol = kf.step(obs)
             held = kf.initialized  # the filter runs on below four satellites, without a fix
         else:
-            x0 = s[_S_X] if s[_S_VALID] > 0.5 else None
+            x0 = self._unpack(s)[0] if s[_S_VALID] > 0.5 else None
             sol = least_squares_pvt(obs, x0, **self._ls).solution
             held = sol.valid
         s[_S_T] = obs.t_s
@@ -605,8 +750,10 @@ class GpsNavigator(LeafSystem):
         s[_S_FIX] = 1.0 if sol.valid else 0.0
         if held:
             s[_S_VALID] = 1.0
-            s[_S_X] = state_of(sol)
-            s[_S_P] = sol.covariance.reshape(-1)
+            if self._mode == "kf":
+                self._pack(s, kf.x, kf.P, kf.slot_prn)
+            else:
+                self._pack(s, state_of(sol), sol.covariance)
         elif self._mode == "ls":
             s[_S_VALID] = 0.0
         discrete_state.get_mutable_vector(self._state).SetFromVector(s)
@@ -617,16 +764,15 @@ class GpsNavigator(LeafSystem):
         if not np.isfinite(s[_S_T]):
             output.set_value(msg.GPS_SOLUTION_INVALID)
             return
-        x = s[_S_X]
+        x, P, _ = self._unpack(s)
         output.set_value(msg.GpsSolution.make(
             s[_S_T], int(s[_S_WEEK]), s[_S_SECONDS], x[_P], x[_V], x[_B] / C, x[_D] / C,
-            s[_S_P].reshape(8, 8), s[_S_DOPS], int(s[_S_N]), valid=bool(s[_S_FIX] > 0.5),
+            P[:N_STATES, :N_STATES], s[_S_DOPS], int(s[_S_N]), valid=bool(s[_S_FIX] > 0.5),
             source="gps_" + self._mode))
 
 
 __all__ = [
     "N_STATES",
-    "NAVIGATOR_STATE_SIZE",
     "GpsNavigator",
     "GpsPvtFilter",
     "PvtResult",
@@ -636,6 +782,7 @@ __all__ = [
     "kf_predict",
     "kf_update",
     "least_squares_pvt",
+    "navigator_state_size",
     "predicted_measurements",
     "pv_clock_process_noise",
     "state_of",
