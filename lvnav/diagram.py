@@ -43,7 +43,7 @@ from lvnav.navigation.alignment import (
     align_by_vector_matching,
     mean_rates_from_increments,
 )
-from lvnav.navigation.gps_pvt import GpsNavigator
+from lvnav.navigation.gps_pvt import GpsNavigator, GpsPvtFilter
 from lvnav.navigation.gps_solution_L import GpsSolutionInL
 from lvnav.navigation.integrated import IntegratedStrapdownNavigator
 from lvnav.navigation.integrated_platform import IntegratedPlatformNavigator
@@ -436,7 +436,10 @@ def add_gps(builder: DiagramBuilder, scenario: Scenario, plant,
     receiver = builder.AddNamedSystem(
         "GpsReceiver", GpsReceiver(receiver_parameters(scenario), frame,
                                    element_rng(scenario.seed, "gps_receiver"), period, start))
-    navigator = builder.AddNamedSystem("GpsNavigator", GpsNavigator(g.solution, period, start))
+    # the receiver's filter knows the pad's height, above which its multipath allowance fades
+    navigator = builder.AddNamedSystem(
+        "GpsNavigator", GpsNavigator(g.solution, period, start,
+                                     pvt_filter=GpsPvtFilter(pad_height_m=frame.h_m)))
     in_L = builder.AddNamedSystem("GpsSolutionInL", GpsSolutionInL(frame))
     monitor = builder.AddNamedSystem("GpsErrorMonitor",
                                      NavigationErrorMonitor(frame, period, start, 0.5 * period))

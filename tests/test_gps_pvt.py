@@ -24,6 +24,7 @@ from test_gps_data import gnss_path
 from lvnav import messages as msg
 from lvnav.frames import R_EN_enu, geodetic_to_ecef
 from lvnav.navigation.gps_pvt import (
+    SIS_SIGMA_M,
     GpsNavigator,
     GpsPvtFilter,
     geometry_dops,
@@ -31,6 +32,7 @@ from lvnav.navigation.gps_pvt import (
     state_of,
 )
 from lvnav.sensors.gps import read_navigation_file
+from lvnav.sensors.gps.errors import EphemerisErrorSigmas
 from lvnav.sensors.gps.receiver_model import ReceiverModel, ReceiverParameters
 from lvnav.sensors.gps.visibility import dilution_of_precision
 from lvnav.sensors.gps_constellation import GpsConstellationModel
@@ -329,27 +331,59 @@ def climbing_receivers():
     return p, runs
 
 
-@pytest.mark.parametrize("channels", [12, 0])
-def test_filter_covariance_stays_honest_with_constant_range_errors(climbing_receivers,
-                                                                   channels):
+@pytest.mark.parametrize("mode", ["consider", "estimate", "white"])
+def test_filter_covariance_stays_honest_with_constant_range_errors(climbing_receivers, mode):
     """Reference: the chi-square bounds of the average NEES over 40 independent receivers
     (Bar-Shalom, Li and Kirubarajan 2001, section 5.4.2: 40 times it is chi-square with 120
     dof). The broadcast orbits' and clocks' errors and the atmosphere models' errors stay
-    the same from epoch to epoch; the filter with them as states (12 channels) ends its 120
-    epochs with a covariance that covers its error. The 8-state filter takes them as white
-    noise (URE 1 m: the same budget) and averages them away: its average NEES is far above
-    the upper bound."""
+    the same from epoch to epoch. The filter with them as consider states (the default) or
+    as estimated states ends its 120 epochs with a covariance that covers its error (the
+    receivers have no multipath: no white allowance beyond the thermal noise). The 8-state
+    filter takes them as white noise (URE 1 m: the same budget) and averages them away: its
+    average NEES is far above the upper bound."""
     p, runs = climbing_receivers
+    options = {"consider": dict(ure_sigma_m=0.0),
+               "estimate": dict(ure_sigma_m=0.0, consider_range_errors=False),
+               "white": dict(range_bias_channels=0, ure_sigma_m=1.0)}[mode]
     nees = []
     for observables in runs:
-        kf = GpsPvtFilter(range_bias_channels=channels, ure_sigma_m=0.5 if channels else 1.0)
+        kf = GpsPvtFilter(**options)
         for obs in observables:
             sol = kf.step(obs)
         assert sol.valid
+        if mode == "consider":  # considered, never estimated
+            assert np.all(kf.x[8:] == 0.0)
         e = sol.p_E - p[-1]
         nees.append(e @ np.linalg.solve(sol.covariance[:3, :3], e))
     lower, upper = chi2.ppf([0.025, 0.975], 120) / 40
-    if channels:
-        assert lower < np.mean(nees) < upper
-    else:
+    if mode == "white":
         assert np.mean(nees) > upper
+    else:
+        assert lower < np.mean(nees) < upper
+
+
+def test_the_receivers_signal_in_space_budget_is_the_constellations_sisre():
+    """Reference: the SISRE of the broadcast orbit and clock sigmas, closed form (GPS's
+    global-average weights 0.98 radial, 1/7 along and across track): one metre radial gives
+    0.98 m, seven metres along track 1 m, 1 ns of clock c x 1 ns; the receiver's default
+    budget is that of the constellation's default sigmas, to the centimetre."""
+    one = EphemerisErrorSigmas.none()
+    assert dataclasses.replace(one, radial_m=1.0).range_error_sigma_m() == pytest.approx(0.98)
+    assert dataclasses.replace(one, along_track_m=7.0).range_error_sigma_m() == pytest.approx(1.0)
+    assert dataclasses.replace(one, cross_track_m=7.0).range_error_sigma_m() == pytest.approx(1.0)
+    assert dataclasses.replace(one, clock_s=1e-9).range_error_sigma_m() == pytest.approx(
+        0.299792458)
+    assert SIS_SIGMA_M == pytest.approx(EphemerisErrorSigmas().range_error_sigma_m(), abs=0.01)
+    assert GpsPvtFilter().sis_sigma_m == SIS_SIGMA_M
+
+
+def test_the_multipath_allowance_fades_above_the_pad():
+    """Reference: exp(-dh / 300 m) of the pad's 0.5 m: on the pad 0.5 m, 300 m up 0.5 / e,
+    3 km up under 3e-5 m; without a pad height it does not fade."""
+    lat, lon, h0 = KOUROU
+    kf = GpsPvtFilter(pad_height_m=h0)
+    assert kf.white_sigma_m(geodetic_to_ecef(lat, lon, h0)) == pytest.approx(0.5)
+    assert kf.white_sigma_m(geodetic_to_ecef(lat, lon, h0 + 300.0)) == pytest.approx(
+        0.5 / math.e)
+    assert kf.white_sigma_m(geodetic_to_ecef(lat, lon, h0 + 3000.0)) < 3e-5
+    assert GpsPvtFilter().white_sigma_m(geodetic_to_ecef(lat, lon, h0 + 3000.0)) == 0.5

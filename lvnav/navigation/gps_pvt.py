@@ -34,6 +34,7 @@ clock's process noise), never a sensor system (DESIGN section 4).
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -53,6 +54,11 @@ from lvnav.sensors.gps.visibility import dilution_of_precision, enu_axes_E
 
 N_STATES = 8
 """x = (p_E (3) m, v_E (3) m/s, c * clock bias m, c * clock drift m/s)."""
+
+SIS_SIGMA_M = 0.93
+"""[m] the receiver's budget for a satellite's signal-in-space range error (its broadcast orbit
+and clock): the SISRE of the default ``EphemerisErrorSigmas``, the sigmas a receiver's designer
+takes from the published accuracy of the navigation message."""
 
 _P, _V, _B, _D = slice(0, 3), slice(3, 6), 6, 7
 _KI, _KT, _SIS0 = 8, 9, 10
@@ -348,7 +354,7 @@ def kf_predict(x, P, dt_s, acceleration_psd_m2_s3, clock_h0, clock_h_minus2, a_E
 
 def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_model_sigma=0.5,
               tropo_model_sigma=0.05, gate_sigma=None, correct_ionosphere=True,
-              correct_troposphere=True, channel=None, sis_sigma_m=0.0):
+              correct_troposphere=True, channel=None, sis_sigma_m=0.0, consider=False):
     """Extended Kalman update with the pseudoranges and rates of one epoch (Joseph form).
 
     The 8-state filter (x of 8): the measurement sigmas are ``_sigmas``'s, thermal, URE and
@@ -356,7 +362,9 @@ def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_mod
     rates), white. The augmented filter (x of 10 + channels, ``_KI``...): k_I, k_T and the
     satellite's range bias (``channel[i]``, its slot, or -1 for none: then sis_sigma_m joins
     its white sigma) are states, h adds k_I I + k_T T + b_i to the range and -k_I Idot +
-    k_T Tdot to the rate, and the white sigmas are thermal and URE only.
+    k_T Tdot to the rate, and the white sigmas are thermal and URE only. With ``consider``
+    those states are consider states: their rows of the gain are zero (Schmidt-Kalman), the
+    Joseph form keeps the covariance of that gain's errors.
 
     Returns (x, P, n_used): with ``gate_sigma``, a measurement whose innovation exceeds
     gate_sigma times its predicted sigma is rejected (its satellite's range and rate both).
@@ -400,6 +408,8 @@ def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_mod
         y, H, r = y[rows], H[rows], r[rows]
     S = H @ P @ H.T + np.diag(r)
     K = np.linalg.solve(S, H @ P).T
+    if consider:
+        K[N_STATES:] = 0.0
     x_new = x + K @ y
     I_KH = np.eye(m) - K @ H
     P_new = I_KH @ P @ I_KH.T + (K * r) @ K.T
@@ -426,6 +436,22 @@ class GpsPvtFilter:
     of error). With ``range_bias_channels`` 0 the filter has its eight states and takes them
     as white (``ure_sigma_m`` then covers the signal in space as well).
 
+    By default these states are *considered*, not estimated (a Schmidt-Kalman filter,
+    ``consider_range_errors``): the gain's rows for them are zero, so their estimates stay
+    at zero, and the Joseph update keeps the covariance of the actual errors, their
+    correlations with the fix included. A receiver cannot tell one satellite's bias from its
+    position in an epoch, and learns it only as the geometry turns, over minutes; estimated,
+    the biases would shrink the fix's covariance through the ascent, and the loosely coupled
+    filter that takes the fix (its fix-error states are stationary, seeded from the first
+    fix) would overrate its error (position NEES 1.2 on VV01 seeds 1-11, with those states'
+    1800 s correlation time of the time). Considered, the fix's error stays at the level of
+    one epoch's geometry, as a receiver reports it.
+
+    The white part of the range error, ``ure_sigma_m``, is the multipath of the pad and its
+    tower: with ``pad_height_m`` it fades as exp(-dh / ``ure_fade_height_m``) with the
+    estimated height dh above the pad, as the reflections do; in flight the white error is
+    the thermal noise the receiver reports.
+
     Initialization: at the first epoch with at least four satellites, the least-squares PVT
     is the linearization point and the filter's first update starts from a wide prior about
     it, so that the first covariance holds the correlations of the fix with the range-error
@@ -444,13 +470,15 @@ class GpsPvtFilter:
                  rate_sigma_floor_m_s: float = 0.02, gate_sigma: float | None = None,
                  correct_ionosphere: bool = True, correct_troposphere: bool = True,
                  iono_model_sigma: float = 0.5, tropo_model_sigma: float = 0.05,
-                 range_bias_channels: int = 12, sis_sigma_m: float = 1.0):
+                 range_bias_channels: int = 12, sis_sigma_m: float = SIS_SIGMA_M,
+                 consider_range_errors: bool = True, pad_height_m: float | None = None,
+                 ure_fade_height_m: float = 300.0):
         """
         Args:
             acceleration_psd_m2_s3: q_a, the white acceleration's PSD per axis, m^2/s^3.
             clock_h0, clock_h_minus2: the receiver oscillator's Allan parameters (s, 1/s).
             ure_sigma_m: the white part of the range error added to the thermal sigmas, m
-                (multipath above the pad, the atmosphere's small-scale residuals; 0.5).
+                (the pad's multipath, 0.5).
             rate_sigma_floor_m_s: added to the rate sigmas, m/s.
             iono_model_sigma, tropo_model_sigma: the relative errors of the broadcast
                 ionosphere (Klobuchar corrects about half of the delay: 0.5) and of the
@@ -460,10 +488,14 @@ class GpsPvtFilter:
             correct_ionosphere, correct_troposphere: apply the broadcast delay models.
             range_bias_channels: signal-in-space bias states, one per receiver channel (12;
                 0: the 8-state filter).
-            sis_sigma_m: the signal-in-space range error per satellite, m (1.0: the
-                broadcast orbit and clock, ``EphemerisErrorSigmas``): the range biases'
-                prior sigma (unused by the 8-state filter: give it a ure_sigma_m that
-                covers the signal in space, 1 m).
+            sis_sigma_m: the signal-in-space range error per satellite, m (``SIS_SIGMA_M``):
+                the range biases' prior sigma (unused by the 8-state filter: give it a
+                ure_sigma_m that covers the signal in space, 1 m).
+            consider_range_errors: the range-error states are consider states (True) or
+                estimated (False).
+            pad_height_m: the pad's ellipsoidal height, m, above which ure_sigma_m fades
+                (None: it does not fade).
+            ure_fade_height_m: the fade's scale height, m (300).
         """
         if range_bias_channels < 0:
             raise ValueError(f"range_bias_channels must be >= 0, got {range_bias_channels}")
@@ -479,6 +511,9 @@ class GpsPvtFilter:
         self.tropo_model_sigma = float(tropo_model_sigma)
         self.range_bias_channels = int(range_bias_channels)
         self.sis_sigma_m = float(sis_sigma_m)
+        self.consider_range_errors = bool(consider_range_errors)
+        self.pad_height_m = None if pad_height_m is None else float(pad_height_m)
+        self.ure_fade_height_m = float(ure_fade_height_m)
         self.reset()
 
     @property
@@ -493,7 +528,9 @@ class GpsPvtFilter:
                             self.ure_sigma_m, self.rate_sigma_floor_m_s, self.gate_sigma,
                             self.correct_ionosphere, self.correct_troposphere,
                             self.iono_model_sigma, self.tropo_model_sigma,
-                            self.range_bias_channels, self.sis_sigma_m)
+                            self.range_bias_channels, self.sis_sigma_m,
+                            self.consider_range_errors, self.pad_height_m,
+                            self.ure_fade_height_m)
 
     def reset(self):
         """Forget the estimate (the next step initializes from least squares)."""
@@ -568,16 +605,28 @@ class GpsPvtFilter:
             self.P[k, k] = self.sis_sigma_m**2
         return channel
 
+    def white_sigma_m(self, p_E) -> float:
+        """The white range error beyond the thermal noise at p_E (m in E), m: ``ure_sigma_m``,
+        faded with the height above the pad when the pad's height is given."""
+        if self.pad_height_m is None or self.ure_sigma_m == 0.0:
+            return self.ure_sigma_m
+        p = np.asarray(p_E, dtype=float)
+        if np.linalg.norm(p) < 6.0e6:  # not a position yet: the pad's value
+            return self.ure_sigma_m
+        h = geodetic_from_xyz(float(p[0]), float(p[1]), float(p[2]))[2]
+        return self.ure_sigma_m * math.exp(-max(h - self.pad_height_m, 0.0)
+                                           / self.ure_fade_height_m)
+
     def update(self, observables) -> int:
         """Update with one epoch (at the filter's time); returns the satellites used."""
         channel = self._channels(observables)
         self.x, self.P, self.n_used = kf_update(
-            self.x, self.P, observables, ure_sigma_m=self.ure_sigma_m,
+            self.x, self.P, observables, ure_sigma_m=self.white_sigma_m(self.x[_P]),
             rate_sigma_floor_m_s=self.rate_sigma_floor_m_s,
             iono_model_sigma=self.iono_model_sigma, tropo_model_sigma=self.tropo_model_sigma,
             gate_sigma=self.gate_sigma, correct_ionosphere=self.correct_ionosphere,
             correct_troposphere=self.correct_troposphere, channel=channel,
-            sis_sigma_m=self.sis_sigma_m)
+            sis_sigma_m=self.sis_sigma_m, consider=self.consider_range_errors)
         self.dops = geometry_dops(observables, self.x[_P])
         return self.n_used
 

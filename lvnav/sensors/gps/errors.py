@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvnav.sensors.gps.constants import OMEGA_DOT_E
+from lvnav.sensors.gps.constants import OMEGA_DOT_E, C
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,18 @@ class EphemerisErrorSigmas:
     cross_track_m: float = 1.0
     clock_s: float = 2.5e-9
     clock_drift: float = 0.0
+
+    def range_error_sigma_m(self) -> float:
+        """The 1-sigma of the signal-in-space range error (SISRE) these sigmas give a user on
+        the ground, m: sqrt((w_R sigma_R)^2 + (c sigma_clock)^2 + w_AC^2 (sigma_A^2 +
+        sigma_C^2)), with GPS's global-average weights w_R = 0.98 and w_AC^2 = 1/49
+        (Montenbruck, Steigenberger and Hauschild, "Broadcast versus precise ephemerides: a
+        multi-GNSS perspective", GPS Solutions 19, 2015) and the radial and clock errors
+        independent. The defaults give 0.93 m. Above the ground the lines of sight leave the
+        satellite a little further from its nadir (15.5 deg at 700 km instead of 13.9 deg):
+        the weights change by under 1 %."""
+        return float(np.sqrt((0.98 * self.radial_m) ** 2 + (C * self.clock_s) ** 2
+                             + (self.along_track_m**2 + self.cross_track_m**2) / 49.0))
 
     @classmethod
     def none(cls) -> EphemerisErrorSigmas:
