@@ -624,3 +624,41 @@ def test_fix_error_states_take_the_slow_share_of_the_fix_covariance(truth, white
         assert st[FILTER_STATUS.index("n_rejected_total")] == 0
     else:
         assert nees > chi2.ppf(0.999, 3)
+
+
+class SteppedFixSource(FixSource):
+    """FixSource with white errors of 1 m and 0.1 m/s that reports a position covariance of
+    1 m^2 per axis until T_STEP, then 16 m^2: a receiver whose geometry worsens (on VV01, the
+    forward-looking antenna's half sky after the pad's full sky)."""
+
+    def _update(self, context, state):
+        t = round(context.get_time(), 9)
+        p, v = self._truth.at(t)
+        n = np.random.default_rng([self._seed, round(t)]).standard_normal(6)
+        var_p = 1.0 if t < T_STEP else 16.0
+        cov = np.diag([var_p] * 3 + [SIGMA_V**2] * 3)
+        state.get_mutable_abstract_state(self._x).set_value(msg.NavSolution.make(
+            t, p + n[:3], v + SIGMA_V * n[3:], [1.0, 0.0, 0.0, 0.0], np.zeros(3),
+            source="gps_test", covariance=cov))
+
+
+T_STEP = 100.0
+
+
+def test_fix_error_states_follow_the_fix_covariance_over_their_correlation_time(truth):
+    """Reference: the Gauss-Markov states' stationary level after a step in the fix's reported
+    covariance, (1 - w) of the latest fix's diagonal: sqrt(0.5 x 16) = 2.83 m per axis, and
+    their own variance, which relaxes towards it as 8 - (8 - P0) exp(-2 dt / tau) at most
+    (the fixes only take variance away). The first fix seeded them with 0.5 m^2, so without
+    the relaxation their sigma could not exceed 0.71 m; after 100 s of the worse fixes it
+    is above 1 m, and below the relaxation's bound."""
+    w, tau = 0.5, 400.0
+    nav, ctx = _loose_flight(ImuSource(), SteppedFixSource(truth), T_END,
+                             fix_white_fraction=w, fix_bias_time_s=tau)
+    level = nav.state_vector(ctx)[dict(nav.state_layout.slices)["fix_bias_sigma_L"]]
+    np.testing.assert_allclose(level, math.sqrt((1.0 - w) * 16.0), rtol=1e-12)
+    b = slice(nav._fix_bias, nav._fix_bias + 3)
+    sigma_b = np.sqrt(np.diag(nav.covariance(ctx)[b, b]))
+    bound = math.sqrt(8.0 - (8.0 - 0.5) * math.exp(-2.0 * (T_END - T_STEP) / tau))
+    assert np.all(sigma_b > 1.0)
+    assert np.all(sigma_b < bound)

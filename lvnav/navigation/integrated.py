@@ -44,6 +44,11 @@ Schemes (``scheme``):
   covariance becomes (1 - w) P_fix's position block (``fix_white_fraction`` w), and each fix's
   R is P_fix with its position rows and columns scaled by sqrt(w) (the velocity, from the
   Doppler, keeps its whole covariance): the slow and white parts add up to the receiver's.
+  The states' stationary 1-sigma then follows each fix's (1 - w) P_fix diagonal, and their
+  process noise relaxes them towards it over the correlation time: the receiver considers
+  its slow range errors without estimating them (:class:`lvnav.navigation.gps_pvt.GpsPvtFilter`),
+  so its covariance follows its geometry (VV01 seed 11: the downrange sigma grows from 1.1 m
+  at lift-off, where the states are seeded, to 2.6 m at 300 s) rather than shrinking in time.
 - ``"tight"``: pseudoranges and pseudorange rates (``gps_observables``) update the 17-state
   filter (with the receiver clock bias and drift, then k_I, the broadcast ionosphere's scale
   error, and one signal-in-space range bias per receiver channel) satellite by satellite
@@ -130,7 +135,7 @@ def integrated_state_layout(n_states: int, n_slots: int = 0,
         ("p_fix_L", 3, "m"),  # the extrapolated fix, at t_cov
         ("v_fix_L", 3, "m/s"),
         ("R_fix", 36, "SI"),  # its R, the white part of its covariance (6 x 6, row-major)
-        ("fix_bias_sigma_L", 3, "m"),  # the fix-error states' 1-sigma per L axis (nan: unset)
+        ("fix_bias_sigma_L", 3, "m"),  # fix-error states' stationary 1-sigma (last fix; nan: unset)
         ("dS_reset_L", 3, "m"),  # uncoupled: the specific force's position and velocity
         ("dW_reset_L", 3, "m/s"),  # increments since the last reset, in L
         ("P_2nd", 36, "SI"),  # uncoupled: their attitude-error second-order moment (6 x 6)
@@ -202,12 +207,13 @@ class IntegratedNavigator(LeafSystem):
     - fix_bias_sigma_m, fix_bias_time_s, fix_white_fraction: loose schemes: the fix's
       position-error states: None (default) takes their covariance from the first fix (module
       docstring), a number fixes their 1-sigma per axis (m; 0: no states); the correlation time
-      (1800 s: the signal-in-space and ionospheric errors persist for the ephemeris age, hours,
-      and the fix's error changes as satellites come and go, tens of minutes); w, the white
-      share of the fix's position variance (0.3: the receiver filter's thermal noise and its
-      constant-velocity lag under thrust, against the 1 m signal in space and the
-      ionosphere's residual metres; on VV01 seeds 1-10 a share of 0.1 gave an NIS of 1.4 per
-      dof and gated out 2 to 15 fixes per run, 0.3 gives 0.75 and none).
+      tau and w, the white share of the fix's position variance: 400 s and 0.37, the fit of
+      the receiver fix's own error on VV01 ascents (``benchmarks/fix_error_correlation.py``,
+      seeds 101-130, away from the acceptance campaigns' 1-50: its normalized autocorrelation
+      is 0.81 / 0.87 / 0.42 per L axis at 1 s and falls as exp(-t / tau), tau 294 to 554 s;
+      pooled 0.37 and 407 s). The signal-in-space and ionospheric errors persist for hours,
+      but the fix's share of them changes as the geometry turns and satellites come and go;
+      the white part is the thermal noise and the receiver's constant-velocity lag.
     - g_sensitivity_sigma: strapdown: the 1-sigma of each gyro's drift per unit specific force
       along X_B, (rad/s) / (m/s^2) (0: no states; the uncoupled scheme carries them in its
       covariance only, as it estimates nothing). Three random-constant
@@ -229,7 +235,7 @@ class IntegratedNavigator(LeafSystem):
                  default_fix_sigmas=(10.0, 0.5), range_bias_channels: int = 12,
                  sis_sigma_m: float = 1.0, sis_time_s: float = math.inf,
                  iono_scale_sigma: float = 0.5, fix_bias_sigma_m: float | None = None,
-                 fix_bias_time_s: float = 1800.0, fix_white_fraction: float = 0.3,
+                 fix_bias_time_s: float = 400.0, fix_white_fraction: float = 0.37,
                  g_sensitivity_sigma: float = 0.0):
         """
         Args:
@@ -589,8 +595,13 @@ class IntegratedNavigator(LeafSystem):
         R = (self._R_default if m.covariance is None else np.asarray(m.covariance))
         R = R * self._r_loose
         if self._fix_bias is not None:
-            if self._bias_from_fix and not np.isfinite(s[self._S["fix_bias_sigma_L"]][0]):
-                self._seed_fix_bias(s, x, P, R[:3, :3])
+            if self._bias_from_fix:
+                if not np.isfinite(s[self._S["fix_bias_sigma_L"]][0]):
+                    self._seed_fix_bias(s, x, P, R[:3, :3])
+                # the states' stationary level follows the fix's slow variance: they relax
+                # towards it over the correlation time as the receiver's geometry changes
+                s[self._S["fix_bias_sigma_L"]] = np.sqrt((1.0 - self._white)
+                                                         * np.diag(R[:3, :3]))
             R = R * self._R_white
         if self._scheme == "uncoupled":
             y = z - np.concatenate([p_ref, v_ref])
@@ -625,7 +636,8 @@ class IntegratedNavigator(LeafSystem):
 
     def _seed_fix_bias(self, s, x, P, P_fix_pp):
         """The first fix: the fix-error states take (1 - w) of its position covariance, with
-        no correlation to the rest (in place in s, x and P)."""
+        no correlation to the rest (in place in s, x and P); later fixes only move their
+        stationary level (``_measurement_update``)."""
         b = slice(self._fix_bias, self._fix_bias + 3)
         Pb = (1.0 - self._white) * np.asarray(P_fix_pp, dtype=float)
         x[b] = 0.0
