@@ -13,7 +13,9 @@ terminal point) with its two-sided 95 % chi-square bounds, the NIS per dof, the 
 of one run (median of simulated over wall time: the runs share the machine's cores, so it is the
 factor of one run per core), and, for campaigns flown to the orbit, the spread of the orbit's
 perigee, apogee and inclination errors against the scenario's target (mean, standard deviation,
-5th and 95th percentiles). Reads only; prints Markdown.
+5th and 95th percentiles). With an INS-only folder among them, also each scheme's INS-only over
+integrated position error at the terminal point, seed by seed (smallest and median: the issue's
+"at least 50 times better"). Reads only; prints Markdown.
 """
 
 import argparse
@@ -81,6 +83,33 @@ def injection_row(folder: Path) -> str | None:
     return f"| {name} | {len(orbits)} | " + " | ".join(cells) + " |"
 
 
+def _position_errors(folder: Path) -> dict[int, float]:
+    out = {}
+    for r in load_campaign(folder).results:
+        ne = r["summary"].get("navigation_error")
+        if ne:
+            out[int(r["seed"])] = float(ne["position_m"])
+    return out
+
+
+def ratio_rows(folders: list[Path]) -> list[str]:
+    """INS-only over scheme position error, same seed: smallest and median, per scheme."""
+    ins = [f for f in folders if load_scenario(f / "scenario.yaml").integration == "none"]
+    if not ins:
+        return []
+    free = _position_errors(ins[0])
+    rows = []
+    for folder in folders:
+        if folder == ins[0]:
+            continue
+        errors = _position_errors(folder)
+        r = [free[k] / e for k, e in errors.items() if k in free and e > 0.0]
+        if r:
+            rows.append(f"| {_scheme(folder)[0]} | {len(r)} | {min(r):.0f} | "
+                        f"{np.median(r):.0f} |")
+    return rows
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("folders", nargs="+", type=Path)
@@ -97,6 +126,12 @@ def main() -> int:
               "inclination error deg |")
         print("|---|---|---|---|---|")
         print("\n".join(rows))
+    ratios = ratio_rows(args.folders)
+    if ratios:
+        print()
+        print("| scheme | seeds | INS-only / integrated position error: smallest | median |")
+        print("|---|---|---|---|")
+        print("\n".join(ratios))
     return 0
 
 
