@@ -24,7 +24,7 @@ Covariance and DOPs: the least squares' pseudorange weights are 1 / (sigma_therm
 the signal in space (broadcast orbits and clocks) and multipath, and s_I, s_T the relative
 errors of the broadcast ionosphere and troposphere models times the delays they predict: right
 for one epoch. The Kalman filter sees the same errors epoch after epoch, and carries them as
-states (:class:`GpsPvtFilter`). The DOPs are the unit-weight ones of the geometry used,
+consider states (:class:`GpsPvtFilter`). The DOPs are the unit-weight ones of the geometry used,
 position in the local ENU frame.
 
 Imports: only the GPS user algorithms of :mod:`lvnav.sensors.gps` (IS-GPS-200 constants, the
