@@ -60,6 +60,9 @@ SIS_SIGMA_M = 0.93
 and clock): the SISRE of the default ``EphemerisErrorSigmas``, the sigmas a receiver's designer
 takes from the published accuracy of the navigation message."""
 
+_NEAR_EARTH_M = 6.0e6
+"""[m] a position estimate closer than this to the Earth's centre has not converged yet."""
+
 _P, _V, _B, _D = slice(0, 3), slice(3, 6), 6, 7
 _KI, _KT, _SIS0 = 8, 9, 10
 """The augmented filter's states after the eight: k_I and k_T, the broadcast ionosphere's and
@@ -106,7 +109,7 @@ def atmospheric_corrections(obs, p_E, ionosphere=True, troposphere=True):
     n = len(obs)
     zero = np.zeros(n)
     p = np.asarray(p_E, dtype=float)
-    if not (ionosphere or troposphere) or np.linalg.norm(p) < 6.0e6:
+    if not (ionosphere or troposphere) or np.linalg.norm(p) < _NEAR_EARTH_M:
         return zero, zero
     lat, lon, h = geodetic_from_xyz(float(p[0]), float(p[1]), float(p[2]))
     east, north, up = enu_axes_E(lat, lon)
@@ -611,7 +614,7 @@ class GpsPvtFilter:
         if self.pad_height_m is None or self.ure_sigma_m == 0.0:
             return self.ure_sigma_m
         p = np.asarray(p_E, dtype=float)
-        if np.linalg.norm(p) < 6.0e6:  # not a position yet: the pad's value
+        if np.linalg.norm(p) < _NEAR_EARTH_M:  # not a position yet: the pad's value
             return self.ure_sigma_m
         h = geodetic_from_xyz(float(p[0]), float(p[1]), float(p[2]))[2]
         return self.ure_sigma_m * math.exp(-max(h - self.pad_height_m, 0.0)
