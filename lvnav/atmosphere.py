@@ -62,14 +62,16 @@ from typing import NamedTuple
 
 import numpy as np
 
+from lvnav.earth import G0_M_S2
 from lvnav.tables import interp
 
 # ---------------------------------------------------------------------------------------------
 # Constants of the standard (NOAA-S/T 76-1562, Part 1, Tables 2 to 7)
 # ---------------------------------------------------------------------------------------------
 
-STANDARD_GRAVITY_M_S2 = 9.80665
-"""g0, sea-level gravity of the standard, also g0' in m^2/(s^2 m') for geopotential [m/s^2]."""
+STANDARD_GRAVITY_M_S2 = G0_M_S2
+"""g0, sea-level gravity of the standard (the CGPM value), also g0' in m^2/(s^2 m') for
+geopotential [m/s^2]."""
 EARTH_RADIUS_US76_M = 6356766.0
 """r0, the effective Earth radius of the standard's geopotential and gravity law [m]."""
 GAS_CONSTANT_J_KMOL_K = 8314.32

@@ -39,8 +39,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-STANDARD_GRAVITY_M_S2 = 9.80665
-"""Standard gravity g_0, m/s^2 (the unit "g" and, times 1e-6, "ug")."""
+from lvnav.earth import G0_M_S2 as STANDARD_GRAVITY_M_S2  # the unit "g" and, times 1e-6, "ug"
 
 DEG_PER_H_IN_RAD_S = math.pi / 180.0 / 3600.0
 """One deg/h in rad/s."""
