@@ -34,6 +34,7 @@ clock's process noise), never a sensor system (DESIGN section 4).
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import NamedTuple
 
@@ -444,11 +445,11 @@ class GpsPvtFilter:
     at zero, and the Joseph update keeps the covariance of the actual errors, their
     correlations with the fix included. A receiver cannot tell one satellite's bias from its
     position in an epoch, and learns it only as the geometry turns, over minutes; estimated,
-    the biases would shrink the fix's covariance through the ascent, and the loosely coupled
-    filter that takes the fix (its fix-error states are stationary, seeded from the first
-    fix) would overrate its error (position NEES 1.2 on VV01 seeds 1-11, with those states'
-    1800 s correlation time of the time). Considered, the fix's error stays at the level of
-    one epoch's geometry, as a receiver reports it.
+    the biases would shrink the fix's covariance through the ascent below the error the fix
+    keeps, and the loosely coupled filter, whose fix-error states take their level from the
+    fix's covariance, would overrate that error (position NEES 1.2 on VV01 seeds 1-11 when it
+    was tried). Considered, the fix's covariance stays at the level of one epoch's geometry,
+    as a receiver reports it.
 
     The white part of the range error, ``ure_sigma_m``, is the multipath of the pad and its
     tower: with ``pad_height_m`` it fades as exp(-dh / ``ure_fade_height_m``) with the
@@ -527,13 +528,9 @@ class GpsPvtFilter:
 
     def like(self) -> GpsPvtFilter:
         """A new filter with this one's parameters and no estimate."""
-        return GpsPvtFilter(self.acceleration_psd_m2_s3, self.clock_h0, self.clock_h_minus2,
-                            self.ure_sigma_m, self.rate_sigma_floor_m_s, self.gate_sigma,
-                            self.correct_ionosphere, self.correct_troposphere,
-                            self.iono_model_sigma, self.tropo_model_sigma,
-                            self.range_bias_channels, self.sis_sigma_m,
-                            self.consider_range_errors, self.pad_height_m,
-                            self.ure_fade_height_m)
+        kf = copy.copy(self)  # the parameters are scalars; reset() gives it its own arrays
+        kf.reset()
+        return kf
 
     def reset(self):
         """Forget the estimate (the next step initializes from least squares)."""
