@@ -197,6 +197,37 @@ def quat_from_rotation_vector_xyz(x, y, z):
     return w, k * x, k * y, k * z
 
 
+def cross_xyz(a, b):
+    """a x b on 3-sequences of floats (a tuple), for the per-sample hot paths."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def quat_multiply_xyz(p, q):
+    """``quat_multiply`` on 4-sequences of floats (a tuple), for the per-sample hot paths."""
+    p0, p1, p2, p3 = p
+    q0, q1, q2, q3 = q
+    return (p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
+            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
+            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
+            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0)
+
+
+def quat_rotate_xyz(q, v0, v1, v2):
+    """``quat_rotate(q, v)`` on floats: R(q) v = v + q0 t + u x t, t = 2 u x v (unit q)."""
+    q0, u0, u1, u2 = q
+    t0 = 2.0 * (u1 * v2 - u2 * v1)
+    t1 = 2.0 * (u2 * v0 - u0 * v2)
+    t2 = 2.0 * (u0 * v1 - u1 * v0)
+    return (v0 + q0 * t0 + u1 * t2 - u2 * t1,
+            v1 + q0 * t1 + u2 * t0 - u0 * t2,
+            v2 + q0 * t2 + u0 * t1 - u1 * t0)
+
+
+def quat_rotate_inverse_xyz(q, v0, v1, v2):
+    """R(q)^T v on floats for a unit quaternion q: the rotation by its conjugate."""
+    return quat_rotate_xyz((q[0], -q[1], -q[2], -q[3]), v0, v1, v2)
+
+
 def rotation_vector_from_quat(q):
     """Rotation vector (rad, (3,) or (n, 3)) of a unit quaternion, angle in [0, pi].
 
@@ -386,8 +417,12 @@ w_IE_I = np.array([0.0, 0.0, OMEGA_E_RAD_S])
 w_IE_I.setflags(write=False)
 
 
-def _rotate_z_passive(S, p):
-    """R_z(S) @ p for p (3,) or (n, 3), S scalar or (n,), without building matrices."""
+def rotate_z(S, p):
+    """R_z(S) @ p for p (3,) or (n, 3), S scalar or (n,), without building matrices.
+
+    The one rotation about z of the code base: the Earth's rotation (E <-> I at a time, and the
+    Sagnac turn of a satellite's position over the signal's flight).
+    """
     p = np.asarray(p, dtype=float)
     S = np.asarray(S, dtype=float)
     c, s = np.cos(S), np.sin(S)
@@ -474,11 +509,11 @@ class LaunchFrame:
 
     def p_E_from_I(self, p_I, t_s):
         """Position in E (m) of a position in I (m) at time t (s from lift-off)."""
-        return _rotate_z_passive(self.S_rad(t_s), p_I)
+        return rotate_z(self.S_rad(t_s), p_I)
 
     def p_I_from_E(self, p_E, t_s):
         """Position in I (m) of a position in E (m) at time t (s from lift-off)."""
-        return _rotate_z_passive(-self.S_rad(t_s), p_E)
+        return rotate_z(-self.S_rad(t_s), p_E)
 
     def v_E_from_I(self, p_I, v_I, t_s):
         """Ground-relative velocity in E (m/s): R_EI (v_I - w_IE x p_I), p_I in m, v_I in m/s."""
@@ -486,7 +521,7 @@ class LaunchFrame:
         v = np.array(v_I, dtype=float)
         v[..., 0] += OMEGA_E_RAD_S * p[..., 1]
         v[..., 1] -= OMEGA_E_RAD_S * p[..., 0]
-        return _rotate_z_passive(self.S_rad(t_s), v)
+        return rotate_z(self.S_rad(t_s), v)
 
     def geodetic_from_I(self, p_I, t_s):
         """Geodetic (lat_rad, lon_rad, h_m) of a position in I (m) at time t (s from lift-off)."""
