@@ -56,6 +56,68 @@ class VectorLayout:
     def zeros(self) -> np.ndarray:
         return np.zeros(self.size)
 
+    def typed(self, shapes: dict[str, tuple[int, ...]] | None = None) -> type:
+        """A class of typed views over vectors of this layout (:class:`StateView`).
+
+        Each group is an attribute: a one-element group reads as a float and assigns its
+        element; a larger group reads as a writable numpy view of its elements, reshaped to
+        ``shapes[group]`` when given (a covariance as (n, n)), and assigns them all.
+        """
+        shapes = dict(shapes or {})
+        attrs = {"__slots__": (), "layout": self}
+        for group, s in self.slices.items():
+            if group in shapes:
+                attrs[group] = property(_matrix_get(s, shapes[group]), _block_set(s))
+            elif s.stop - s.start == 1:
+                attrs[group] = property(_scalar_get(s.start), _scalar_set(s.start))
+            else:
+                attrs[group] = property(_block_get(s), _block_set(s))
+        return type(f"{self.name}View", (StateView,), attrs)
+
+
+class StateView:
+    """Named, typed access to the elements of one state vector (DESIGN section 4).
+
+    A system whose discrete state is one vector reads and writes it through a view of its
+    layout (:meth:`VectorLayout.typed`): ``st.P`` is the covariance as an (n, n) view, ``st.t``
+    a float, and nothing is addressed by string or slice. The view wraps ``vector`` without
+    copying it: ``st.vector`` is what goes back into the context.
+    """
+
+    __slots__ = ("vector",)
+    layout: VectorLayout
+
+    def __init__(self, vector: np.ndarray):
+        self.vector = vector
+
+    @classmethod
+    def zeros(cls):
+        return cls(cls.layout.zeros())
+
+
+def _scalar_get(i):
+    return lambda self: self.vector[i]
+
+
+def _scalar_set(i):
+    def set_(self, value):
+        self.vector[i] = value
+    return set_
+
+
+def _block_get(s):
+    return lambda self: self.vector[s]
+
+
+def _matrix_get(s, shape):
+    return lambda self: self.vector[s].reshape(shape)
+
+
+def _block_set(s):
+    def set_(self, value):
+        self.vector[s] = np.asarray(value, dtype=float).reshape(-1)
+    return set_
+
 
 # -- truth (plant outputs) ------------------------------------------------------------------
 
