@@ -43,7 +43,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
-from lvnav.frames import geodetic_from_xyz
+from lvnav.frames import geodetic_from_xyz, rotate_z
 from lvnav.sensors.gps.atmosphere_delays import tropospheric_delay_m
 from lvnav.sensors.gps.constants import OMEGA_DOT_E, C
 from lvnav.sensors.gps.receiver_model import (
@@ -78,26 +78,18 @@ class _Geometry(NamedTuple):
     k: np.ndarray  # 1 / (1 + u . V_s / c)
 
 
-def _rotate(p, angle):
-    c, s = np.cos(angle), np.sin(angle)
-    out = p.copy()
-    out[:, 0] = c * p[:, 0] + s * p[:, 1]
-    out[:, 1] = -s * p[:, 0] + c * p[:, 1]
-    return out
-
-
 def _geometry(obs, p) -> _Geometry:
     p_s = np.asarray(obs.sat_p_E, dtype=float)
     v_s = np.asarray(obs.sat_v_E, dtype=float)
     tau = np.linalg.norm(p_s - p, axis=1) / C
     for _ in range(2):
-        d = _rotate(p_s, OMEGA_DOT_E * tau) - p
+        d = rotate_z(OMEGA_DOT_E * tau, p_s) - p
         rho = np.sqrt(np.einsum("ij,ij->i", d, d))
         tau = rho / C
     u = d / rho[:, None]
     w = OMEGA_DOT_E
     v_in = v_s + np.stack([-w * p_s[:, 1], w * p_s[:, 0], np.zeros(len(p_s))], axis=1)
-    V_s = _rotate(v_in, w * tau)
+    V_s = rotate_z(w * tau, v_in)
     k = 1.0 / (1.0 + np.einsum("ij,ij->i", u, V_s) / C)
     return _Geometry(rho, u, V_s, k)
 

@@ -13,7 +13,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from lvnav import messages as msg
-from lvnav.frames import LaunchFrame, w_IE_I
+from lvnav.frames import LaunchFrame, R_z, w_IE_I
 
 GPS_STATUS = msg.VectorLayout(
     "GpsStatus",
@@ -36,9 +36,7 @@ def gps_solution_in_L(solution: msg.GpsSolution, frame: LaunchFrame) -> msg.NavS
     identity and w_IB_B zero (a GPS solution does not give them).
     """
     t = solution.t_s
-    S = frame.S_rad(t)
-    c, s = np.cos(S), np.sin(S)
-    R_IE = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    R_IE = R_z(-frame.S_rad(t))  # = R_z(S).T, row-major
     p_I = R_IE @ solution.p_E
     v_I = R_IE @ solution.v_E + np.cross(w_IE_I, p_I)
     R_LI = np.asarray(frame.R_IL).T
