@@ -24,6 +24,7 @@ from scipy.integrate import quad_vec, solve_ivp
 from scipy.linalg import expm, solve_discrete_are
 from scipy.stats import chi2
 
+from lvnav import messages as msg
 from lvnav.earth import OMEGA_E_RAD_S
 from lvnav.frames import (
     LaunchFrame,
@@ -36,8 +37,9 @@ from lvnav.frames import (
     rotmat_to_quat,
 )
 from lvnav.navigation import ekf
+from lvnav.navigation.integration_filter import IntegrationFilter
 from lvnav.navigation.onboard_model import OnboardModel
-from lvnav.navigation.strapdown import navigation_step
+from lvnav.navigation.strapdown import StrapdownMechanization, navigation_step
 from lvnav.sensors.grades import DEG_PER_H_IN_RAD_S, AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import (
     corrupt_increment_sequence,
@@ -248,6 +250,22 @@ def test_platform_blocks_follow_the_platform_drift_model():
 # --- (b) static INS on the pad --------------------------------------------------------------
 
 
+def _loose_filter(onboard, P0, noise, h, t0_s, p0_L, v0_L, q0_LB):
+    """The flown integration filter (the one the diagram flies) on a strapdown INS, loosely
+    coupled with a fix of white errors (no fix-error or g-sensitivity states), its covariance
+    propagated at every IMU sample h; returns (filter, its typed state)."""
+    filt = IntegrationFilter(onboard, FRAME, "loose", StrapdownMechanization(onboard), noise, P0,
+                             h, 1.0, covariance_period_s=h, fix_bias_sigma_m=0.0)
+    return filt, filt.initial_state(t0_s, p0_L, v0_L, q0_LB)
+
+
+def _fix(t_s, z_pv_L, R):
+    """A GPS fix in L at t_s with its covariance (the receiver's NavSolution)."""
+    return msg.NavSolution.make(t_s, z_pv_L[:3], z_pv_L[3:], [1.0, 0.0, 0.0, 0.0],
+                                np.zeros(3), covariance=R)
+
+
+
 def _pad_run(b_a_true, phi0, t_end=600.0, h=0.1, gps_every=10):
     """An INS at rest on the pad (its truth turning with the Earth in L), with an accelerometer
     bias and an initial tilt, aided by noise-free GPS position and velocity at 1 Hz in closed
@@ -261,24 +279,19 @@ def _pad_run(b_a_true, phi0, t_end=600.0, h=0.1, gps_every=10):
     noise = ekf.ProcessNoise.from_grades(AccelerometerGrade.only(vrw_m_s_per_sqrt_h=0.003),
                                          GyroGrade.only(arw_deg_per_sqrt_h=0.001))
     P0 = ekf.initial_covariance(1.0, 0.05, 1e-3, 1e-2, DEG_PER_H_IN_RAD_S)
-    filt = ekf.IntegrationFilter(P0, noise)
     R_gps = np.diag([0.5**2] * 3 + [0.05**2] * 3)
     p, v = ONBOARD.pad_state_L(0.0)
     q = quat_multiply(quat_from_rotation_vector(-np.asarray(phi0)), rotmat_to_quat(R_LtB))
-    prev = None
+    filt, st = _loose_filter(ONBOARD, P0, noise, h, 0.0, p, v, q)
+    fix = None
     for k in range(round(t_end / h)):
-        dv, dth = ekf.compensate_increments(f_B * h + b_a_true * h, w_B * h, filt.b_a_B,
-                                            filt.b_g_B, h)
-        R_LB = _R(q)
-        filt.propagate(R_LB @ dv / h, R_LB, ekf.geocentric_L(FRAME, p), h)
-        p, v, q = navigation_step(p, v, q, dv, dth, prev, h, ONBOARD, t_s=k * h)
-        prev = (dv, dth)
+        t1 = (k + 1) * h
         if (k + 1) % gps_every == 0:
-            t1 = (k + 1) * h
-            filt.update_loose(p, v, np.concatenate(ONBOARD.pad_state_L(t1)), R_gps, t1)
-            p, v, q = filt.feedback(p, v, q)
+            fix = _fix(t1, np.concatenate(ONBOARD.pad_state_L(t1)), R_gps)
+        filt.sample(st, np.concatenate([f_B * h + b_a_true * h, w_B * h]), t1, fix)
+    assert st.n_epochs == round(t_end / h) // gps_every
     R_true = ONBOARD.R_L_Lt(t_end) @ R_LtB
-    return filt, _R(q), R_true, R_true @ f_B
+    return st, _R(st.q_LB), R_true, R_true @ f_B
 
 
 def test_static_pad_estimates_the_observable_tilt_bias_combination():
@@ -327,7 +340,7 @@ def test_static_pad_estimates_the_observable_tilt_bias_combination():
     # the horizontal gyro biases are observed through the growth of the tilt
     for axis in (1, 2):  # Y_B, Z_B: horizontal on the pad
         assert math.sqrt(filt.P[12 + axis, 12 + axis]) < 0.05 * DEG_PER_H_IN_RAD_S
-    assert filt.stats.n_rejected == 0 and filt.stats.n_updates == 600
+    assert filt.n_rejected == 0 and filt.n_epochs == 600
 
 
 # --- (c) the steady-state Riccati covariance ---------------------------------------------
@@ -381,24 +394,21 @@ def _monte_carlo_run(flight, seed, sigma_p=3.0, sigma_v=0.1):
     p = p_true[0] - e0[:3]
     v = v_true[0] - e0[3:6]
     q = quat_multiply(quat_from_rotation_vector(-e0[6:9]), rotmat_to_quat(R_true[0]))
-    filt = ekf.IntegrationFilter(P0, ekf.ProcessNoise.from_grades(ACCEL, GYRO))
+    filt, st = _loose_filter(CENTRAL, P0, ekf.ProcessNoise.from_grades(ACCEL, GYRO), h, t[0],
+                             p, v, q)
     R_gps = np.diag([sigma_p**2] * 3 + [sigma_v**2] * 3)
     L_gps = np.sqrt(np.diag(R_gps))
     nees = []
-    prev = None
+    fix = None
     for k in range(len(t) - 1):
-        dv_c, dth_c = ekf.compensate_increments(dv_m[k], dth_m[k], filt.b_a_B, filt.b_g_B, h)
-        R_LB = _R(q)
-        filt.propagate(R_LB @ dv_c / h, R_LB, ekf.geocentric_L(FRAME, p), h)
-        p, v, q = navigation_step(p, v, q, dv_c, dth_c, prev, h, CENTRAL, t_s=t[k])
-        prev = (dv_c, dth_c)
         if (k + 1) % 10 == 0:
             z = np.concatenate([p_true[k + 1], v_true[k + 1]]) + L_gps * rng.standard_normal(6)
-            filt.update_loose(p, v, z, R_gps, t[k + 1])
-            p, v, q = filt.feedback(p, v, q)
-            e = p_true[k + 1] - p
-            nees.append(e @ np.linalg.solve(filt.P[:3, :3], e))
-    return np.array(nees), filt
+            fix = _fix(t[k + 1], z, R_gps)
+        filt.sample(st, np.concatenate([dv_m[k], dth_m[k]]), t[k + 1], fix)
+        if (k + 1) % 10 == 0:
+            e = p_true[k + 1] - st.p_L
+            nees.append(e @ np.linalg.solve(st.P[:3, :3], e))
+    return np.array(nees), st
 
 
 def test_position_nees_is_consistent_over_30_monte_carlo_runs(flight):
@@ -414,7 +424,7 @@ def test_position_nees_is_consistent_over_30_monte_carlo_runs(flight):
     assert lo < float(np.mean(nees)) < hi
     assert np.mean((nees > lo) & (nees < hi)) > 0.8
     # 6000 healthy fixes through a 0.9999 gate: 0.6 false rejections expected
-    assert sum(r[1].stats.n_rejected for r in runs) <= 3
+    assert sum(r[1].n_rejected for r in runs) <= 3
 
 
 # --- (e) gating ------------------------------------------------------------------------------
@@ -473,18 +483,21 @@ def test_gating_rejects_a_100_m_pseudorange_step_and_accepts_the_healthy_ones():
     rng = np.random.default_rng(7)
     t_s, p, v, rho, rho_dot, sats, x, P = _tight_setup(8, rng)
     rho[3] += 100.0
-    filt = ekf.IntegrationFilter(P, ekf.ProcessNoise.from_grades(ACCEL, GYRO,
-                                                                 clock=ekf.TCXO_ALLAN))
-    filt.x = x
-    result = filt.update_tight(FRAME, t_s, p, v, rho, rho_dot, *sats, 1.0, 0.05)
+    result = ekf.update_tight(x, P, FRAME, t_s, p, v, rho, rho_dot, *sats, 1.0, 0.05)
     expected = np.zeros(16, dtype=bool)
     expected[3] = True
     assert np.array_equal(result.rejected, expected)
     assert result.nis[3] > 100.0 and np.all(result.nis[~expected] < result.threshold[0])
     assert result.threshold[0] == pytest.approx(chi2.ppf(0.9999, 1))
-    assert filt.stats.n_rejected == 1 and filt.stats.n_measurements == 16
+    # the flown filter's bookkeeping counts the scalars: 15 used, 1 rejected
+    filt = IntegrationFilter(ONBOARD, FRAME, "tight", StrapdownMechanization(ONBOARD),
+                             ekf.ProcessNoise.from_grades(ACCEL, GYRO, clock=ekf.TCXO_ALLAN),
+                             P[:15, :15], 0.01, 1.0)
+    st = filt.initial_state(t_s, p, v, [1.0, 0.0, 0.0, 0.0])
+    filt.record(st, result)
+    assert st.n_rejected == 1 and st.n_used == 15 and st.nis_dof == 15
     # the healthy data were used: the clock variance fell from 3^2 m^2
-    assert filt.P[ekf.CLOCK, ekf.CLOCK] < 0.25 * 9.0
+    assert result.P[ekf.CLOCK, ekf.CLOCK] < 0.25 * 9.0
     # without the step nothing is rejected
     rho[3] -= 100.0
     clean = ekf.update_tight(x, P, FRAME, t_s, p, v, rho, rho_dot, *sats, 1.0, 0.05)
@@ -541,24 +554,6 @@ def test_predicted_pseudorange_is_the_inertial_light_time_range():
     rate_I = (range_I(t + 0.01)[0] - range_I(t - 0.01)[0]) / 0.02
     assert rho_dot[0] == pytest.approx(rate_I, abs=1e-4)
     assert np.linalg.norm(u_L[0]) == pytest.approx(1.0)
-
-
-def test_gps_fix_in_L_round_trips_through_E():
-    """Reference: lvnav.frames.LaunchFrame (p_E = R_EI p_I, v_E = R_EI (v_I - w x p_I))."""
-    t = 120.0
-    p_L, v_L = np.array([3e4, 8e4, -2e3]), np.array([1.2e3, 2.1e3, 50.0])
-    p_I = FRAME.p_I_from_L(p_L)
-    p_E = FRAME.p_E_from_I(p_I, t)
-    v_E = FRAME.v_E_from_I(p_I, FRAME.v_I_from_L(v_L), t)
-    cov_E = np.diag([4.0, 9.0, 16.0, 0.01, 0.04, 0.09])
-    z, R = ekf.gps_fix_L(FRAME, t, p_E, v_E, cov_E)
-    assert np.allclose(z, np.r_[p_L, v_L], atol=1e-6)
-    assert np.allclose(R, R.T) and np.linalg.eigvalsh(R).min() > 0
-    assert np.trace(R[:3, :3]) == pytest.approx(29.0)  # rotations keep the trace
-    assert R[3:, :3].any()  # the Earth-rate term couples position into velocity
-
-
-# --- (f) Joseph form -------------------------------------------------------------------------
 
 
 def test_joseph_form_keeps_p_symmetric_positive_definite_over_10000_updates():
@@ -653,15 +648,20 @@ def test_feedback_applies_the_errors_and_zeroes_the_error_state():
     """Reference: the state definitions (truth = INS + error; R_true = exp([phi x]) R_ins)."""
     x = np.arange(17, dtype=float) * 1e-3
     q = rotmat_to_quat(rotmat_from_pitch_yaw_roll(0.7, 0.1, -0.2))
-    p, v, q_new, b_a, b_g, x_new = ekf.feedback(x, np.ones(3), np.ones(3), q, np.ones(3),
-                                                np.zeros(3))
-    assert np.allclose(p, 1.0 + x[:3]) and np.allclose(v, 1.0 + x[3:6])
+    dp, dv, phi, b_a, b_g, k_g, x_new = ekf.feedback(x, np.ones(3), np.zeros(3))
+    assert np.array_equal(dp, x[:3]) and np.array_equal(dv, x[3:6])
+    q_new = ekf.correct_attitude(q, phi)
     assert np.allclose(_attitude_error(_R(q_new), _R(q)), x[6:9], rtol=1e-9)
     assert np.allclose(b_a, 1.0 + x[9:12]) and np.allclose(b_g, x[12:15])
+    assert k_g is None
     assert not x_new[:15].any() and np.array_equal(x_new[15:], x[15:])  # the clock stays
-    *_, x_kept = ekf.feedback(x, np.ones(3), np.ones(3), q, np.ones(3), np.zeros(3),
-                              feed_biases=False)
+    *_, x_kept = ekf.feedback(x, np.ones(3), np.zeros(3), feed_biases=False)
     assert np.array_equal(x_kept[9:], x[9:]) and not x_kept[:9].any()
+    # the g-sensitivity states join the fed-back k_g and are zeroed
+    x20 = np.arange(20, dtype=float) * 1e-3  # with three g-sensitivity states after the clock
+    *_, k_g, x_kg = ekf.feedback(x20, np.ones(3), np.zeros(3), k_g_B=np.ones(3), k_g_index=17)
+    assert np.array_equal(k_g, 1.0 + x20[17:20]) and not x_kg[17:].any() and not x_kg[:15].any()
+    assert np.array_equal(x_kg[15:17], x20[15:17])
 
 
 def test_uncoupled_reset_replaces_position_and_velocity():
@@ -669,11 +669,10 @@ def test_uncoupled_reset_replaces_position_and_velocity():
     P = ekf.initial_covariance(50.0, 1.0, 1e-3, 1e-3, 1e-5)
     P[0, 9] = P[9, 0] = 1e-3
     R = np.diag([9.0] * 3 + [0.01] * 3)
-    filt = ekf.IntegrationFilter(P, ekf.ProcessNoise(1e-3, 1e-5))
-    p, v = filt.reset_uncoupled([1.0, 2.0, 3.0], [4.0, 5.0, 6.0], R)
+    p, v, P_new = ekf.reset_uncoupled([1.0, 2.0, 3.0], [4.0, 5.0, 6.0], P, R)
     assert np.array_equal(p, [1.0, 2.0, 3.0]) and np.array_equal(v, [4.0, 5.0, 6.0])
-    assert np.array_equal(filt.covariance_L(), R) and filt.P[0, 9] == 0.0
-    assert filt.P[9, 9] == P[9, 9]
+    assert np.array_equal(P_new[:6, :6], R) and P_new[0, 9] == 0.0
+    assert P_new[9, 9] == P[9, 9]
 
 
 def test_second_order_attitude_moment_is_the_gaussian_fourth_moment():
@@ -736,7 +735,5 @@ def test_gauss_markov_bias_states_decay_with_the_grade_time():
     # stationary variance of x+ = a x + w: Q / (1 - a^2)
     a = Phi[9, 9]
     assert Q[9, 9] / (1.0 - a * a) == pytest.approx(ACCEL.markov_sigma_si**2, rel=1e-3)
-    filt = ekf.IntegrationFilter(np.eye(15), noise)
-    filt.b_a_B = np.ones(3)
-    filt.propagate(np.zeros(3), np.eye(3), np.array([0.0, 7e6, 0.0]), 30.0)
-    assert np.allclose(filt.b_a_B, math.exp(-30.0 / T))
+    b_a, _ = ekf.propagate_bias_estimates(np.ones(3), np.ones(3), 30.0, noise)
+    assert np.allclose(b_a, math.exp(-30.0 / T))

@@ -269,8 +269,7 @@ def test_each_epoch_is_consumed_once(truth, loose_run):
     assert st[FILTER_STATUS.index("n_epochs")] == n_expected
     assert (st[FILTER_STATUS.index("n_measurements_used")]
             + st[FILTER_STATUS.index("n_rejected_total")]) == n_expected
-    s = nav.state_vector(ctx)
-    assert s[nav.state_layout.index("n_skipped")] == 0
+    assert nav.state(ctx).n_skipped == 0
     nav2, ctx2, _ = _run(truth, "loose", t_end=20.0, late=True, free=False)
     st2 = nav2.GetOutputPort("filter_status").Eval(ctx2)
     assert st2[FILTER_STATUS.index("n_epochs")] == math.floor(st2[0] - H + 1e-9) + 1
@@ -655,9 +654,9 @@ def test_fix_error_states_follow_the_fix_covariance_over_their_correlation_time(
     w, tau = 0.5, 400.0
     nav, ctx = _loose_flight(ImuSource(), SteppedFixSource(truth), T_END,
                              fix_white_fraction=w, fix_bias_time_s=tau)
-    level = nav.state_vector(ctx)[dict(nav.state_layout.slices)["fix_bias_sigma_L"]]
+    level = nav.state(ctx).fix_bias_sigma_L
     np.testing.assert_allclose(level, math.sqrt((1.0 - w) * 16.0), rtol=1e-12)
-    b = slice(nav._fix_bias, nav._fix_bias + 3)
+    b = slice(nav.filter.fix_bias, nav.filter.fix_bias + 3)
     sigma_b = np.sqrt(np.diag(nav.covariance(ctx)[b, b]))
     bound = math.sqrt(8.0 - (8.0 - 0.5) * math.exp(-2.0 * (T_END - T_STEP) / tau))
     assert np.all(sigma_b > 1.0)

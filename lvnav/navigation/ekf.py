@@ -1,7 +1,8 @@
 """Error-state extended Kalman filter for GPS/INS integration in the launch frame L (seed paper,
 section II: the uncoupled, loosely and tightly coupled schemes).
 
-Plain numpy, no Drake: the ``IntegrationFilter`` system wraps :class:`IntegrationFilter`.
+Plain numpy functions, no Drake: the error-state maths. The filter the diagram flies,
+:class:`lvnav.navigation.integration_filter.IntegrationFilter`, is built from them.
 
 State (the *error state*, every component defined as truth minus estimate):
 
@@ -84,14 +85,14 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import expm
 from scipy.stats import chi2
 
 from lvnav.earth import GM_M3_S2, OMEGA_E_RAD_S
-from lvnav.frames import LaunchFrame, quat_from_rotation_vector, quat_multiply
+from lvnav.frames import LaunchFrame, quat_from_rotation_vector, quat_multiply, rotate_z
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 
 SPEED_OF_LIGHT_M_S = 2.99792458e8
@@ -625,16 +626,6 @@ def update_loose(x, P, p_L, v_L, z_pv_L, R, gate_probability: float = 0.9999,
                         np.array([rejected]))
 
 
-def _rotate_z(theta, p):
-    """R_z(theta) p row-wise (passive, as lvnav.frames.R_z), theta (n,), p (n, 3)."""
-    c, s = np.cos(theta), np.sin(theta)
-    out = np.empty_like(p)
-    out[:, 0] = c * p[:, 0] + s * p[:, 1]
-    out[:, 1] = -s * p[:, 0] + c * p[:, 1]
-    out[:, 2] = p[:, 2]
-    return out
-
-
 def predict_pseudoranges(frame: LaunchFrame, t_s: float, p_L, v_L, sat_p_E, sat_v_E,
                          sat_clock_s, sat_clock_drift, clock_m: float = 0.0,
                          clock_drift_m_s: float = 0.0, range_corrections_m=None):
@@ -674,8 +665,8 @@ def predict_pseudoranges(frame: LaunchFrame, t_s: float, p_L, v_L, sat_p_E, sat_
     sp = np.asarray(sat_p_E, dtype=float).reshape(-1, 3)
     sv = np.asarray(sat_v_E, dtype=float).reshape(-1, 3)
     theta = OMEGA_E_RAD_S / SPEED_OF_LIGHT_M_S * np.linalg.norm(sp - p_E, axis=1)
-    sp = _rotate_z(theta, sp)
-    sv = _rotate_z(theta, sv)
+    sp = rotate_z(theta, sp)
+    sv = rotate_z(theta, sv)
     d = sp - p_E
     rng = np.linalg.norm(d, axis=1)
     u_E = d / rng[:, None]
@@ -789,32 +780,6 @@ def clock_from_pseudoranges(frame: LaunchFrame, t_s: float, p_L, v_L, pseudorang
     return bias, float(np.median(np.asarray(pseudorange_rate_m_s, dtype=float) - rho_dot))
 
 
-def gps_fix_L(frame: LaunchFrame, t_s: float, p_E, v_E, covariance_E=None):
-    """A GPS position and velocity in E (m, m/s relative to E) as a loose fix in L.
-
-    p_I = R_IE(t) p_E, v_I = R_IE(t) (v_E + w_IE x p_E), then to L (inertial velocity). The
-    covariance (6, 6) of (p_E, v_E) goes through the Jacobian [[A, 0], [A W, A]],
-    A = R_LI R_IE(t), W = [w_IE x].
-
-    Returns:
-        (z_pv_L (6,), R (6, 6) or None).
-    """
-    p_E = np.asarray(p_E, dtype=float)
-    v_E = np.asarray(v_E, dtype=float)
-    w = np.array([0.0, 0.0, OMEGA_E_RAD_S])
-    p_I = frame.p_I_from_E(p_E, t_s)
-    v_I = frame.p_I_from_E(v_E + np.cross(w, p_E), t_s)
-    z = np.concatenate([frame.p_L_from_I(p_I), frame.v_L_from_I(v_I)])
-    if covariance_E is None:
-        return z, None
-    A = frame.R_IL.T @ frame.R_EI(t_s).T
-    J = np.zeros((6, 6))
-    J[:3, :3] = A
-    J[3:, 3:] = A
-    J[3:, :3] = A @ skew(w)
-    return z, J @ np.asarray(covariance_E, dtype=float) @ J.T
-
-
 def reset_uncoupled(p_gps_L, v_gps_L, P=None, R=None):
     """The uncoupled scheme's correction: the INS position and velocity replaced by the GPS's.
 
@@ -879,169 +844,60 @@ def second_order_attitude_moment(P_phi, dS_L, dW_L) -> np.ndarray:
 # --- closed loop ----------------------------------------------------------------------------
 
 
-def feedback(x, p_L, v_L, q_LB, b_a_B, b_g_B, feed_biases: bool = True):
-    """Apply the estimated errors to the INS solution and zero the fed-back error states.
+def feedback(x, b_a_B, b_g_B, feed_biases: bool = True, k_g_B=None, k_g_index=None):
+    """The closed loop's reset: the estimated errors to apply to the INS, the whole bias
+    estimates, and the error state with the fed-back states returned to zero.
 
-    p_L += dp, v_L += dv, q_LB = q(phi) (x) q_LB (R_LB_true = exp([phi x]) R_LB_ins; for the
-    platform pass the navigator's q_LP, or q_LB = q_LP (x) q_PB: the left product corrects
-    both). With ``feed_biases`` the bias errors join the accumulated estimates b_a_B, b_g_B
-    (which the caller subtracts from the IMU increments) and are zeroed; otherwise they stay in x
-    and the returned estimates are b + x_b. The clock states are never zeroed. The covariance
-    is not touched.
+    The INS applies (dp, dv, phi) to its solution (p_L += dp, v_L += dv, q = q(phi) (x) q with
+    :func:`correct_attitude`, R_LB_true = exp([phi x]) R_LB_ins; the platform corrects its
+    Lambda the same way). With ``feed_biases`` the bias errors join the accumulated estimates
+    b_a_B, b_g_B (which the caller subtracts from the IMU increments,
+    :func:`compensate_increments`) and are zeroed; otherwise they stay in x. The gyros'
+    g-sensitivity states (``k_g_index``, three) are fed back into k_g_B the same way. The clock
+    and measurement-error states are whole states and are never zeroed. The covariance is not
+    touched (the reset Jacobian I - [phi/2 x] of the attitude is neglected, phi being small).
 
     Args:
-        x: the error state (15,) or (17,).
-        p_L (m), v_L (m/s), q_LB: the INS solution at the update's time.
+        x: the error state (15,) or more.
         b_a_B (m/s^2), b_g_B (rad/s): the bias estimates already fed back.
+        k_g_B ((rad/s)/(m/s^2)), k_g_index: the fed-back g-sensitivity and its states' index.
 
     Returns:
-        (p_L, v_L, q_LB, b_a_B, b_g_B, x): the corrected solution, the whole bias estimates,
-        and the error state after the reset.
+        (dp_L, dv_L, phi_L, b_a_B, b_g_B, k_g_B, x): the corrections, the whole estimates, and
+        the error state after the reset.
     """
     x = np.array(x, dtype=float)
-    p = np.asarray(p_L, dtype=float) + x[DP]
-    v = np.asarray(v_L, dtype=float) + x[DV]
-    q = quat_multiply(quat_from_rotation_vector(x[PHI]), np.asarray(q_LB, dtype=float))
-    q /= np.linalg.norm(q)
+    dp, dv, phi = x[DP].copy(), x[DV].copy(), x[PHI].copy()
     b_a = np.asarray(b_a_B, dtype=float) + x[BA]
     b_g = np.asarray(b_g_B, dtype=float) + x[BG]
     x[:9] = 0.0
     if feed_biases:
         x[9:15] = 0.0
-    return p, v, q, b_a, b_g, x
+    k_g = k_g_B
+    if k_g_index is not None:
+        kg = slice(k_g_index, k_g_index + 3)
+        k_g = np.asarray(k_g_B, dtype=float) + x[kg]
+        x[kg] = 0.0
+    return dp, dv, phi, b_a, b_g, k_g, x
 
 
-def compensate_increments(dv_B, dtheta_B, b_a_B, b_g_B, dt_s: float):
-    """IMU increments corrected by the bias estimates: (dv - b_a dt, dtheta - b_g dt).
+def correct_attitude(q_AB, phi_A):
+    """q(phi) (x) q_AB, normalized: an attitude corrected by the estimated error phi (rad, in A;
+    R_AB_true = exp([phi x]) R_AB_est), the feedback of :func:`feedback` into the INS."""
+    q = quat_multiply(quat_from_rotation_vector(phi_A), q_AB)
+    return q / np.linalg.norm(q)
+
+
+def compensate_increments(dv_B, dtheta_B, b_a_B, b_g_B, dt_s: float, k_g_B=None):
+    """IMU increments corrected by the bias estimates: (dv - b_a dt, dtheta - b_g dt - k_g dv_x),
+    numpy (3,) each, with k_g the gyros' drift per X_B specific force ((rad/s) / (m/s^2)) times
+    the compensated dv_x (None: no such term).
 
     For the platform: dW_P - b_a dt, and the drift-rate estimate b_g joins the preprocessor's
     expected drift (dOmega += b_g dt).
     """
-    return (np.asarray(dv_B, dtype=float) - np.asarray(b_a_B, dtype=float) * dt_s,
-            np.asarray(dtheta_B, dtype=float) - np.asarray(b_g_B, dtype=float) * dt_s)
-
-
-# --- the filter object ------------------------------------------------------------------------
-
-
-@dataclass
-class _Statistics:
-    """Counts of the updates and of the gated measurements (a loose fix counts as one, a tight
-    epoch as one per pseudorange and rate), and the NIS of each update."""
-
-    n_updates: int = 0
-    n_measurements: int = 0
-    n_rejected: int = 0
-    nis_history: list = field(default_factory=list)  # (t_s, scheme, nis, dof, rejected)
-
-
-class IntegrationFilter:
-    """The GPS/INS integration filter: the error-state EKF of this module with its bookkeeping.
-
-    Holds the error state x, its covariance P, the bias estimates fed back so far, and the
-    statistics (measurements accepted and rejected, the NIS history). Plain Python, for a
-    ``LeafSystem`` to wrap: the caller runs the INS, calls :meth:`propagate` with each INS step
-    (or with a longer step and averaged f_L), an update at each GPS epoch, then :meth:`feedback`
-    to correct its INS and compensates the IMU increments by :attr:`bias_estimates`.
-
-    Args:
-        P0: initial covariance, (15, 15), or (17, 17) with the clock states
-            (:func:`initial_covariance`).
-        noise: the process noise (:class:`ProcessNoise`).
-        platform: the gyro-stabilized platform's error model (module docstring).
-        feed_biases: feed the bias estimates back to the INS (True), or keep them as states.
-        gate_probability: the chi-square gate of every update.
-        clock0: the initial (c dt_r m, c ddt_r m/s) of the clock states.
-    """
-
-    def __init__(self, P0, noise: ProcessNoise, *, platform: bool = False,
-                 feed_biases: bool = True, gate_probability: float = 0.9999,
-                 clock0=(0.0, 0.0)):
-        P0 = np.array(P0, dtype=float)
-        n = P0.shape[0]
-        if P0.shape != (n, n) or n not in (N_INS, N_TIGHT):
-            raise ValueError(f"P0 must be (15, 15) or (17, 17), got {P0.shape}")
-        self.P = 0.5 * (P0 + P0.T)
-        self.x = np.zeros(n)
-        if n == N_TIGHT:
-            self.x[CLOCK], self.x[CLOCK_DRIFT] = clock0
-        self.noise = noise
-        self.platform = bool(platform)
-        self.feed_biases = bool(feed_biases)
-        self.gate_probability = float(gate_probability)
-        self.b_a_B = np.zeros(3)
-        self.b_g_B = np.zeros(3)
-        self.stats = _Statistics()
-
-    @property
-    def n_states(self) -> int:
-        return self.P.shape[0]
-
-    @property
-    def bias_estimates(self) -> tuple[np.ndarray, np.ndarray]:
-        """The whole bias estimates (b_a m/s^2, b_g rad/s, in B or P): fed back plus x's."""
-        return self.b_a_B + self.x[BA], self.b_g_B + self.x[BG]
-
-    @property
-    def clock_estimate(self) -> tuple[float, float]:
-        """(c dt_r m, c ddt_r m/s); NaN without clock states."""
-        if self.n_states != N_TIGHT:
-            return math.nan, math.nan
-        return float(self.x[CLOCK]), float(self.x[CLOCK_DRIFT])
-
-    def covariance_L(self) -> np.ndarray:
-        """The position-velocity block of P (6, 6): m^2, m^2/s, (m/s)^2, in L. A copy."""
-        return self.P[:6, :6].copy()
-
-    def propagate(self, f_L, R_LB, r_L, dt_s: float) -> None:
-        """Time update over dt_s (:func:`propagate`); the fed-back biases decay if Markov."""
-        self.x, self.P = propagate(self.x, self.P, f_L, R_LB, r_L, dt_s, self.noise,
-                                   self.platform)
-        if self.noise.accel_bias_time_s < math.inf or self.noise.gyro_bias_time_s < math.inf:
-            self.b_a_B, self.b_g_B = propagate_bias_estimates(self.b_a_B, self.b_g_B, dt_s,
-                                                              self.noise)
-
-    def update_loose(self, p_L, v_L, z_pv_L, R, t_s: float = math.nan) -> UpdateResult:
-        """The loose update (:func:`update_loose`); its result is also recorded."""
-        result = update_loose(self.x, self.P, p_L, v_L, z_pv_L, R, self.gate_probability)
-        return self._record(result, t_s, "loose")
-
-    def update_tight(self, frame: LaunchFrame, t_s: float, p_L, v_L, pseudorange_m,
-                     pseudorange_rate_m_s, sat_p_E, sat_v_E, sat_clock_s, sat_clock_drift,
-                     sigma_pseudorange_m, sigma_rate_m_s=None,
-                     range_corrections_m=None) -> UpdateResult:
-        """The tight update (:func:`update_tight`); its result is also recorded."""
-        result = update_tight(self.x, self.P, frame, t_s, p_L, v_L, pseudorange_m,
-                              pseudorange_rate_m_s, sat_p_E, sat_v_E, sat_clock_s,
-                              sat_clock_drift, sigma_pseudorange_m, sigma_rate_m_s,
-                              self.gate_probability, range_corrections_m)
-        return self._record(result, t_s, "tight")
-
-    def reset_uncoupled(self, p_gps_L, v_gps_L, R=None):
-        """The uncoupled scheme (:func:`reset_uncoupled`): returns the GPS (p_L, v_L).
-
-        With R the covariance's position-velocity block becomes R (the filter is not run);
-        without it, P is left as it is.
-        """
-        p, v, P = reset_uncoupled(p_gps_L, v_gps_L, None if R is None else self.P, R)
-        if P is not None:
-            self.P = P
-        self.x[:6] = 0.0
-        return p, v
-
-    def feedback(self, p_L, v_L, q_LB):
-        """Correct the INS solution (:func:`feedback`): returns (p_L, v_L, q_LB)."""
-        p, v, q, b_a, b_g, self.x = feedback(self.x, p_L, v_L, q_LB, self.b_a_B, self.b_g_B,
-                                             self.feed_biases)
-        if self.feed_biases:
-            self.b_a_B, self.b_g_B = b_a, b_g
-        return p, v, q
-
-    def _record(self, result: UpdateResult, t_s: float, scheme: str) -> UpdateResult:
-        self.x, self.P = result.x, result.P
-        s = self.stats
-        s.n_updates += 1
-        s.n_measurements += result.rejected.size
-        s.n_rejected += result.n_rejected
-        s.nis_history.append((float(t_s), scheme, result.nis, result.dof, result.rejected))
-        return result
+    dv = np.asarray(dv_B, dtype=float) - np.asarray(b_a_B, dtype=float) * dt_s
+    dtheta = np.asarray(dtheta_B, dtype=float) - np.asarray(b_g_B, dtype=float) * dt_s
+    if k_g_B is not None:
+        dtheta = dtheta - np.asarray(k_g_B, dtype=float) * dv[0]
+    return dv, dtheta

@@ -12,7 +12,6 @@ Units are SI, in the field names.
 """
 
 import math
-import typing
 from dataclasses import asdict, dataclass, field
 
 OSCILLATORS = ("tcxo", "ocxo")
@@ -80,18 +79,18 @@ class FilterConfig:
     rate_sigma_floor_m_s: float = 0.02
     correct_atmosphere: bool = True
     loose_r_factor: float = 1.0
-    aggressive_r_factor: typing.Optional[float] = None
+    aggressive_r_factor: float | None = None
     default_fix_sigma_m: float = 10.0
     default_fix_sigma_m_s: float = 0.5
     range_bias_channels: int = 12
     sis_sigma_m: float = 1.0
     sis_time_s: float = math.inf
     iono_scale_sigma: float = 0.5
-    fix_bias_sigma_m: typing.Optional[float] = None
+    fix_bias_sigma_m: float | None = None
     fix_bias_time_s: float = 400.0
     fix_white_fraction: float = 0.37
-    g_sensitivity_sigma: typing.Optional[float] = None
-    drift_rate_psd: typing.Optional[float] = None
+    g_sensitivity_sigma: float | None = None
+    drift_rate_psd: float | None = None
     receiver: GpsReceiverFilterConfig = field(default_factory=GpsReceiverFilterConfig)
 
     def options(self) -> dict:

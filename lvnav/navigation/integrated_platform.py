@@ -34,13 +34,77 @@ from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.platform import NAVIGATOR_STATE, PlatformNavigator
 from lvnav.sensors.grades import PlatformGrade
 
-PLATFORM_FIELDS = (("gsp", NAVIGATOR_STATE.size, "mixed"),)
-"""The platform mechanization's own field of the integrated navigator's state: the whole
-``PlatformNavigator`` state (layout ``NAVIGATOR_STATE``)."""
+PlatformState = NAVIGATOR_STATE.typed()
+_ZERO3 = np.zeros(3)
 
-_GSP = dict(NAVIGATOR_STATE.slices)
-_I_T = NAVIGATOR_STATE.index("t")
-_I_T_CYCLE = NAVIGATOR_STATE.index("t_cycle")
+
+class PlatformMechanization:
+    """The GSP navigation algorithm (:class:`lvnav.navigation.platform.PlatformNavigator`) on one
+    platform sample, on an integrated navigator's typed state.
+
+    Its one state field ``gsp`` is the whole ``PlatformNavigator`` state (layout
+    ``NAVIGATOR_STATE``). Per sample: dW_P - b_a h goes through the algorithm (preprocessor,
+    Lambda, the navigation equations at its navigation period); the drift-rate estimate b_g
+    turns the estimated drift angles on by b_g h (it joins the preprocessor's expected drift);
+    the sample's dW_L (with Lambda at the sample's start) feeds the covariance step. A
+    correction moves p, v (and the navigation cycle's start state, so the carried-forward
+    solution moves by the same dp, dv) and turns Lambda = q(phi) (x) Lambda
+    (R_LP_true = exp([phi x]) R_LP_est), from which the estimated drift angles and the
+    attitude follow.
+    """
+
+    platform = True
+    fields = (("gsp", NAVIGATOR_STATE.size, "mixed"),)
+
+    def __init__(self, algorithm: PlatformNavigator):
+        self.algorithm = algorithm  # the GSP algorithm only: never added to a diagram
+
+    @staticmethod
+    def mid_step_attitude(q0, q1):
+        return None  # the accelerometers sit on the platform, P = L nominal
+
+    def initialize(self, st, t0_s, p0_L, v0_L):
+        st.gsp = self.algorithm.initial_state()
+
+    def step(self, st, u, t, t_last, h):
+        gsp = PlatformState(st.gsp.copy())
+        b_g = st.b_g_B
+        dW_P, _ = ekf.compensate_increments(u[:3], _ZERO3, st.b_a_B, _ZERO3, h)
+        dW_L = quat_rotate(gsp.Lambda, dW_P)  # with Lambda at the sample's start
+        gsp = PlatformState(self.algorithm.advance(gsp.vector, t,
+                                                   np.concatenate([dW_P, u[3:6]])))
+        if b_g.any():  # the estimated drift rate joins the preprocessor's expected drift
+            lam = gsp.Lambda
+            eps = gsp.eps_hat + b_g * h
+            lam_new = quat_from_rotation_vector(eps)
+            turn = quat_multiply(lam_new, quat_conjugate(lam))
+            gsp.eps_hat = eps
+            gsp.Lambda = lam_new
+            gsp.q_LB = quat_multiply(turn, gsp.q_LB)
+        self._publish(st, gsp)
+        return (float(dW_L[0]), float(dW_L[1]), float(dW_L[2]))
+
+    def correct(self, st, dp_L, dv_L, phi_L):
+        gsp = PlatformState(st.gsp.copy())
+        tau = gsp.t - gsp.t_cycle  # the cycle's start state moves so that p(t) moves by dp
+        gsp.p_L += dp_L
+        gsp.v_L += dv_L
+        gsp.p_cycle_L += dp_L - dv_L * tau
+        gsp.v_cycle_L += dv_L
+        if np.any(phi_L):
+            lam = ekf.correct_attitude(gsp.Lambda, phi_L)
+            gsp.Lambda = lam
+            gsp.eps_hat = rotation_vector_from_quat(lam)
+            gsp.q_LB = ekf.correct_attitude(gsp.q_LB, phi_L)
+        self._publish(st, gsp)
+
+    @staticmethod
+    def _publish(st, gsp):
+        st.gsp = gsp.vector
+        st.p_L = gsp.p_L
+        st.v_L = gsp.v_L
+        st.q_LB = gsp.q_LB
+        st.w_IB_B = gsp.w_IB_B
 
 
 def g_dependent_drift_psd(grade: PlatformGrade, acceleration_g: float = 3.0,
@@ -128,7 +192,7 @@ class IntegratedPlatformNavigator(IntegratedNavigator):
         """
         gsp = PlatformNavigator(onboard, grade, p0_L, v0_L, t0_s, period_s, offset_s,
                                 navigation_period_s)
-        self._algorithm = gsp  # the GSP algorithm only: never added to a diagram
+        self._grade = grade
         if P0 is None:
             sb_a, sb_d = ekf.platform_bias_sigmas(grade)
             phi0 = (grade.alignment_horizon_sigma_si, grade.alignment_azimuth_sigma_si,
@@ -139,61 +203,15 @@ class IntegratedPlatformNavigator(IntegratedNavigator):
             ekf.ProcessNoise.from_platform_grade(grade, psd, clock=clock_allan),
             accel_gain_sigma=math.hypot(grade.accelerometer_scale_factor_si,
                                         math.sqrt(2.0) * grade.accelerometer_misalignment_si))
-        x0 = gsp.initial_state()
-        super().__init__(onboard, frame, scheme, noise, P0, p0_L, v0_L, x0[_GSP["q_LB"]], t0_s,
-                         period_s, offset_s, gps_period_s,
+        x0 = PlatformState(gsp.initial_state())
+        super().__init__(onboard, frame, scheme, PlatformMechanization(gsp), noise, P0, p0_L,
+                         v0_L, x0.q_LB, t0_s, period_s, offset_s, gps_period_s,
                          ins_input=("platform_measurement", msg.PLATFORM_MEASUREMENT.size),
-                         ins_fields=PLATFORM_FIELDS, ins_state0={"gsp": x0}, platform=True,
                          **options)
 
     @property
     def grade(self) -> PlatformGrade:
-        return self._algorithm.grade
-
-    def _mechanize(self, s, t, t_last, h, u):
-        S = self._S
-        g = s[S["gsp"]].copy()
-        b_a = s[S["b_a_B"]]
-        b_g = s[S["b_g_B"]]
-        dW_P = np.asarray(u[:3], dtype=float) - b_a * h
-        dW_L = quat_rotate(g[_GSP["Lambda"]], dW_P)  # with Lambda at the sample's start
-        g = self._algorithm.advance(g, t, np.concatenate([dW_P, u[3:6]]))
-        if b_g.any():  # the estimated drift rate joins the preprocessor's expected drift
-            lam = g[_GSP["Lambda"]]
-            eps = g[_GSP["eps_hat"]] + b_g * h
-            lam_new = quat_from_rotation_vector(eps)
-            turn = quat_multiply(lam_new, quat_conjugate(lam))
-            g[_GSP["eps_hat"]] = eps
-            g[_GSP["Lambda"]] = lam_new
-            g[_GSP["q_LB"]] = quat_multiply(turn, g[_GSP["q_LB"]])
-        self._publish(s, g)
-        return (float(dW_L[0]), float(dW_L[1]), float(dW_L[2]))
-
-    def _correct(self, s, dp_L, dv_L, phi_L):
-        S = self._S
-        g = s[S["gsp"]].copy()
-        tau = g[_I_T] - g[_I_T_CYCLE]  # the cycle's start state moves so that p(t) moves by dp
-        g[_GSP["p_L"]] += dp_L
-        g[_GSP["v_L"]] += dv_L
-        g[_GSP["p_cycle_L"]] += dp_L - dv_L * tau
-        g[_GSP["v_cycle_L"]] += dv_L
-        if np.any(phi_L):
-            turn = quat_from_rotation_vector(phi_L)
-            lam = quat_multiply(turn, g[_GSP["Lambda"]])
-            lam /= np.linalg.norm(lam)
-            g[_GSP["Lambda"]] = lam
-            g[_GSP["eps_hat"]] = rotation_vector_from_quat(lam)
-            q = quat_multiply(turn, g[_GSP["q_LB"]])
-            g[_GSP["q_LB"]] = q / np.linalg.norm(q)
-        self._publish(s, g)
-
-    def _publish(self, s, g):
-        S = self._S
-        s[S["gsp"]] = g
-        s[S["p_L"]] = g[_GSP["p_L"]]
-        s[S["v_L"]] = g[_GSP["v_L"]]
-        s[S["q_LB"]] = g[_GSP["q_LB"]]
-        s[S["w_IB_B"]] = g[_GSP["w_IB_B"]]
+        return self._grade
 
 
-__all__ = ["PLATFORM_FIELDS", "IntegratedPlatformNavigator", "g_dependent_drift_psd"]
+__all__ = ["IntegratedPlatformNavigator", "PlatformMechanization", "g_dependent_drift_psd"]

@@ -64,35 +64,21 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
-from lvnav.frames import quat_from_rotation_vector_xyz, quat_to_rotmat, w_IE_I
+from lvnav.frames import (
+    quat_from_rotation_vector_xyz,
+    quat_multiply_xyz,
+    quat_rotate_xyz,
+    quat_to_rotmat,
+    w_IE_I,
+)
 from lvnav.navigation.onboard_model import OnboardModel
-from lvnav.navigation.strapdown import _translational_step, samples_per_cycle
+from lvnav.navigation.strapdown import navigation_block_xyz, samples_per_cycle
 from lvnav.sensors.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 
 _G0 = STANDARD_GRAVITY_M_S2
 _ZERO3 = (0.0, 0.0, 0.0)
 
 # --- plain float kernels ------------------------------------------------------------------
-
-
-def _quat_mul(p, q):
-    p0, p1, p2, p3 = p
-    q0, q1, q2, q3 = q
-    return (p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
-            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
-            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
-            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0)
-
-
-def _rotate(q, v0, v1, v2):
-    """R(q) v for a unit quaternion q: v + q0 t + u x t, t = 2 u x v."""
-    q0, u0, u1, u2 = q
-    t0 = 2.0 * (u1 * v2 - u2 * v1)
-    t1 = 2.0 * (u2 * v0 - u0 * v2)
-    t2 = 2.0 * (u0 * v1 - u1 * v0)
-    return (v0 + q0 * t0 + u1 * t2 - u2 * t1,
-            v1 + q0 * t1 + u2 * t0 - u0 * t2,
-            v2 + q0 * t2 + u0 * t1 - u1 * t0)
 
 
 def _quat_of_pitch_yaw_roll(pitch, yaw, roll):
@@ -196,12 +182,8 @@ NAVIGATOR_STATE = msg.VectorLayout(
 )
 """Discrete state of :class:`PlatformNavigator` (one vector)."""
 
-_S = {name: NAVIGATOR_STATE.slices[name] for name in NAVIGATOR_STATE.slices}
-_I_T = NAVIGATOR_STATE.index("t")
-_I_SAMPLES = NAVIGATOR_STATE.index("samples")
-_I_HAS_ATT = NAVIGATOR_STATE.index("has_attitude")
-_I_T_CYCLE = NAVIGATOR_STATE.index("t_cycle")
-_I_N_CYCLE = NAVIGATOR_STATE.index("n_cycle")
+NavigatorState = NAVIGATOR_STATE.typed()
+"""Typed views of :data:`NAVIGATOR_STATE`."""
 
 
 class PlatformNavigator(LeafSystem):
@@ -289,22 +271,23 @@ class PlatformNavigator(LeafSystem):
         self._t0_s = float(t0_s)
         offset = self._t0_s if offset_s is None else float(offset_s)
 
-        x0 = NAVIGATOR_STATE.zeros()
-        x0[_I_T] = t0_s
-        x0[_S["p_L"]] = p0_L
-        x0[_S["v_L"]] = v0_L
+        st = NavigatorState.zeros()
+        st.t = t0_s
+        st.p_L = p0_L
+        st.v_L = v0_L
         if q0_LB is None:
-            x0[_S["q_LB"]] = [1.0, 0.0, 0.0, 0.0]
+            st.q_LB = [1.0, 0.0, 0.0, 0.0]
         else:
             q0 = np.asarray(q0_LB, dtype=float)
-            x0[_S["q_LB"]] = q0 / np.linalg.norm(q0)
-            x0[_I_HAS_ATT] = 1.0
-        x0[_S["w_IB_B"]] = np.zeros(3) if w0_IB_B is None else w0_IB_B
-        x0[_S["Lambda"]] = [1.0, 0.0, 0.0, 0.0]
-        x0[_I_T_CYCLE] = t0_s
-        x0[_S["p_cycle_L"]] = p0_L
-        x0[_S["v_cycle_L"]] = v0_L
-        x0[_S["g_hold_L"]] = onboard.gravity_L(np.asarray(p0_L, dtype=float), t0_s)
+            st.q_LB = q0 / np.linalg.norm(q0)
+            st.has_attitude = 1.0
+        st.w_IB_B = np.zeros(3) if w0_IB_B is None else w0_IB_B
+        st.Lambda = [1.0, 0.0, 0.0, 0.0]
+        st.t_cycle = t0_s
+        st.p_cycle_L = p0_L
+        st.v_cycle_L = v0_L
+        st.g_hold_L = onboard.gravity_L(np.asarray(p0_L, dtype=float), t0_s)
+        x0 = st.vector
         self._x0 = x0
 
         self._meas = self.DeclareVectorInputPort("platform_measurement",
@@ -353,7 +336,7 @@ class PlatformNavigator(LeafSystem):
 
     def samples_consumed(self, context) -> int:
         """The number of platform samples consumed so far."""
-        return int(context.get_discrete_state(self._state).get_value()[_I_SAMPLES])
+        return int(NavigatorState(context.get_discrete_state(self._state).get_value()).samples)
 
     def advance(self, x, t_s: float, measurement) -> np.ndarray:
         """The state after consuming one platform sample at t_s, outside a Drake context.
@@ -366,96 +349,66 @@ class PlatformNavigator(LeafSystem):
         Returns:
             The new state (a new array); the same computation as the system's update.
         """
-        xs = np.asarray(x, dtype=float).tolist()
+        st = NavigatorState(np.array(x, dtype=float))
         t = float(t_s)
-        if not t > xs[_I_T]:
-            raise ValueError(f"t_s = {t} is not after the state's time {xs[_I_T]}")
-        return np.array(self._advance(xs, t, np.asarray(measurement, dtype=float).tolist()))
+        if not t > st.t:
+            raise ValueError(f"t_s = {t} is not after the state's time {st.t}")
+        self._advance(st, t, np.asarray(measurement, dtype=float).tolist())
+        return st.vector
 
     # -- events and outputs -------------------------------------------------------------
 
     def _update(self, context, discrete_state):
-        x = context.get_discrete_state(self._state).get_value()
+        st = NavigatorState(np.array(context.get_discrete_state(self._state).get_value()))
         t = context.get_time()
-        if t <= x[_I_T]:
+        if t <= st.t:
             return EventStatus.DidNothing()  # the zero-length sample at the start instant
-        xs = self._advance(x.tolist(), t, self._meas.Eval(context).tolist())
-        discrete_state.get_mutable_vector(self._state).SetFromVector(xs)
+        self._advance(st, t, self._meas.Eval(context).tolist())
+        discrete_state.get_mutable_vector(self._state).SetFromVector(st.vector)
         return EventStatus.Succeeded()
 
-    def _advance(self, xs, t, u):
-        """One sample on a state list ``xs`` (modified and returned); u the measurement list."""
-        h = t - xs[_I_T]
+    def _advance(self, st, t, u):
+        """One sample on a typed state ``st`` (in place); u the measurement list."""
+        h = t - st.t
         d0, d1, d2, pitch, yaw, roll = u
-
-        def get(name):
-            s = _S[name]
-            return tuple(xs[s.start:s.stop])
 
         # the preprocessor: reprojection with Lambda at the sample's start (deviation 4), the
         # expected drift (deviation 1), Lambda at the sample's end (deviation 3)
-        dv_L = _rotate(get("Lambda"), d0, d1, d2)
+        dv_L = quat_rotate_xyz(tuple(st.Lambda.tolist()), d0, d1, d2)
         o0, o1, o2 = _drift_increment(d0, d1, d2, h, self._coeffs)
-        e = get("eps_hat")
+        e = tuple(st.eps_hat.tolist())
         e = (e[0] + o0, e[1] + o1, e[2] + o2)
-        so = get("sum_dOmega")
+        so = tuple(st.sum_dOmega.tolist())
         so = (so[0] + o0, so[1] + o1, so[2] + o2)
         lam = quat_from_rotation_vector_xyz(*e)
 
         # the navigation block: accumulate, and solve the equations once a cycle (deviation 5)
-        W = get("dW_L")
-        S = get("dS_L")
-        S = (S[0] + (W[0] + 0.5 * dv_L[0]) * h, S[1] + (W[1] + 0.5 * dv_L[1]) * h,
-             S[2] + (W[2] + 0.5 * dv_L[2]) * h)
-        W = (W[0] + dv_L[0], W[1] + dv_L[1], W[2] + dv_L[2])
-        n_cycle = xs[_I_N_CYCLE] + 1.0
-        t_cycle = xs[_I_T_CYCLE]
-        p_c = get("p_cycle_L")
-        v_c = get("v_cycle_L")
-        if n_cycle >= self._n_per_cycle:
-            p, v, g = _translational_step(p_c, v_c, W, S, t - t_cycle, t_cycle, self._onboard)
-            xs[_S["p_cycle_L"]] = p
-            xs[_S["v_cycle_L"]] = v
-            xs[_S["g_hold_L"]] = g
-            W = S = so = _ZERO3
-            n_cycle = 0.0
-            xs[_I_T_CYCLE] = t
-        else:
-            g = get("g_hold_L")
-            tau = t - t_cycle
-            k = 0.5 * tau * tau
-            p = (p_c[0] + v_c[0] * tau + S[0] + g[0] * k, p_c[1] + v_c[1] * tau + S[1] + g[1] * k,
-                 p_c[2] + v_c[2] * tau + S[2] + g[2] * k)
-            v = (v_c[0] + W[0] + g[0] * tau, v_c[1] + W[1] + g[1] * tau,
-                 v_c[2] + W[2] + g[2] * tau)
+        p, v, cycle_end = navigation_block_xyz(st, dv_L, h, t, self._n_per_cycle, self._onboard)
+        if cycle_end:
+            so = _ZERO3
 
         # the attitude and body rate for the autopilot (deviation 6)
-        q = _quat_mul(lam, _quat_of_pitch_yaw_roll(pitch, yaw, roll))
+        q = quat_multiply_xyz(lam, _quat_of_pitch_yaw_roll(pitch, yaw, roll))
         n = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
         q = (q[0] * n, q[1] * n, q[2] * n, q[3] * n)
-        if xs[_I_HAS_ATT] != 0.0:
-            r = _relative_rotation_vector(get("q_LB"), q)
+        if st.has_attitude != 0.0:
+            r = _relative_rotation_vector(tuple(st.q_LB.tolist()), q)
             w = (r[0] / h, r[1] / h, r[2] / h)
         else:
             w = _ZERO3
 
-        xs[_I_T] = t
-        xs[_I_SAMPLES] += 1.0
-        xs[_S["p_L"]] = p
-        xs[_S["v_L"]] = v
-        xs[_S["q_LB"]] = q
-        xs[_S["w_IB_B"]] = w
-        xs[_I_HAS_ATT] = 1.0
-        xs[_S["eps_hat"]] = e
-        xs[_S["Lambda"]] = lam
-        xs[_S["dW_L"]] = W
-        xs[_S["dS_L"]] = S
-        xs[_S["sum_dOmega"]] = so
-        xs[_I_N_CYCLE] = n_cycle
-        return xs
+        st.t = t
+        st.samples += 1.0
+        st.p_L = p
+        st.v_L = v
+        st.q_LB = q
+        st.w_IB_B = w
+        st.has_attitude = 1.0
+        st.eps_hat = e
+        st.Lambda = lam
+        st.sum_dOmega = so
 
     def _calc_nav_solution(self, context, output):
-        x = context.get_discrete_state(self._state).get_value()
-        output.set_value(msg.NavSolution.make(
-            x[_I_T], x[_S["p_L"]], x[_S["v_L"]], x[_S["q_LB"]], x[_S["w_IB_B"]],
-            source="gsp"))
+        st = NavigatorState(context.get_discrete_state(self._state).get_value())
+        output.set_value(msg.NavSolution.make(st.t, st.p_L, st.v_L, st.q_LB, st.w_IB_B,
+                                              source="gsp"))

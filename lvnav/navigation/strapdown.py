@@ -50,11 +50,15 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
 from lvnav.frames import (
+    cross_xyz,
     pitch_yaw_roll_from_rotmat,
     quat_from_rotation_vector_xyz,
+    quat_multiply_xyz,
+    quat_rotate_xyz,
     quat_to_rotmat,
     w_IE_I,
 )
+from lvnav.navigation.ekf import compensate_increments, correct_attitude
 from lvnav.navigation.onboard_model import OnboardModel
 
 _ZERO3 = (0.0, 0.0, 0.0)
@@ -62,49 +66,29 @@ _ZERO3 = (0.0, 0.0, 0.0)
 # --- plain float kernels ------------------------------------------------------------------
 
 
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _rotate(q, v):
-    """R(q) v for a unit quaternion q: v + q0 t + u x t, t = 2 u x v."""
-    q0, u0, u1, u2 = q
-    t0 = 2.0 * (u1 * v[2] - u2 * v[1])
-    t1 = 2.0 * (u2 * v[0] - u0 * v[2])
-    t2 = 2.0 * (u0 * v[1] - u1 * v[0])
-    return (v[0] + q0 * t0 + u1 * t2 - u2 * t1,
-            v[1] + q0 * t1 + u2 * t0 - u0 * t2,
-            v[2] + q0 * t2 + u0 * t1 - u1 * t0)
-
-
-def _attitude_update(q, dtheta, dtheta_prev):
+def attitude_update_xyz(q, dtheta, dtheta_prev):
     """q (x) q(phi), phi = dtheta + dtheta_prev x dtheta / 12, normalized; tuples of floats."""
-    c = _cross(dtheta_prev, dtheta)
+    c = cross_xyz(dtheta_prev, dtheta)
     p0 = dtheta[0] + c[0] / 12.0
     p1 = dtheta[1] + c[1] / 12.0
     p2 = dtheta[2] + c[2] / 12.0
-    w, x, y, z = quat_from_rotation_vector_xyz(p0, p1, p2)
-    q0, q1, q2, q3 = q
-    r0 = q0 * w - q1 * x - q2 * y - q3 * z
-    r1 = q0 * x + q1 * w + q2 * z - q3 * y
-    r2 = q0 * y - q1 * z + q2 * w + q3 * x
-    r3 = q0 * z + q1 * y - q2 * x + q3 * w
+    r0, r1, r2, r3 = quat_multiply_xyz(q, quat_from_rotation_vector_xyz(p0, p1, p2))
     n = 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2 + r3 * r3)
     return (r0 * n, r1 * n, r2 * n, r3 * n)
 
 
-def _velocity_increment_L(q_prev, dv, dtheta, dv_prev, dtheta_prev):
+def velocity_increment_L_xyz(q_prev, dv, dtheta, dv_prev, dtheta_prev):
     """R(q_prev) (dv + dtheta x dv / 2 + (dtheta_prev x dv + dv_prev x dtheta) / 12)."""
-    rot = _cross(dtheta, dv)
-    s1 = _cross(dtheta_prev, dv)
-    s2 = _cross(dv_prev, dtheta)
-    u = (dv[0] + 0.5 * rot[0] + (s1[0] + s2[0]) / 12.0,
-         dv[1] + 0.5 * rot[1] + (s1[1] + s2[1]) / 12.0,
-         dv[2] + 0.5 * rot[2] + (s1[2] + s2[2]) / 12.0)
-    return _rotate(q_prev, u)
+    rot = cross_xyz(dtheta, dv)
+    s1 = cross_xyz(dtheta_prev, dv)
+    s2 = cross_xyz(dv_prev, dtheta)
+    return quat_rotate_xyz(q_prev,
+                           dv[0] + 0.5 * rot[0] + (s1[0] + s2[0]) / 12.0,
+                           dv[1] + 0.5 * rot[1] + (s1[1] + s2[1]) / 12.0,
+                           dv[2] + 0.5 * rot[2] + (s1[2] + s2[2]) / 12.0)
 
 
-def _translational_step(p, v, dW, dS, dt, t, onboard: OnboardModel):
+def translational_step_xyz(p, v, dW, dS, dt, t, onboard: OnboardModel):
     """Deviation 3 of the module docstring; returns (p+, v+, g_mid), tuples of floats."""
     h = 0.5 * dt
     e = 0.125 * dt
@@ -116,6 +100,52 @@ def _translational_step(p, v, dW, dS, dt, t, onboard: OnboardModel):
              p[2] + v[2] * dt + dS[2] + gz * hh)
     v_new = (v[0] + dW[0] + gx * dt, v[1] + dW[1] + gy * dt, v[2] + dW[2] + gz * dt)
     return p_new, v_new, (gx, gy, gz)
+
+
+def navigation_block_xyz(st, dv_L, h, t, n_per_cycle, onboard: OnboardModel):
+    """The navigation block of an INS on one sample's specific-force increment dv_L (m/s, in
+    L): accumulate it over the navigation cycle (dW, and its integral dS), solve the equations
+    once a cycle (:func:`translational_step_xyz`), and between cycles carry the cycle's start
+    forward with the accumulated increments and the last gravity. The same block serves the
+    strapdown and the platform navigators (the paper's "navigation block").
+
+    Args:
+        st: the navigator's typed state (fields ``t_cycle, p_cycle_L, v_cycle_L, dW_L, dS_L,
+            g_hold_L, n_cycle``), updated in place but for p_L and v_L.
+        dv_L, h, t: the sample's increment, length (s) and end time (s).
+
+    Returns:
+        (p_L, v_L, cycle_end): the solution at t, tuples of floats, and whether a cycle ended.
+    """
+    W = tuple(st.dW_L.tolist())
+    S = tuple(st.dS_L.tolist())
+    S = (S[0] + (W[0] + 0.5 * dv_L[0]) * h, S[1] + (W[1] + 0.5 * dv_L[1]) * h,
+         S[2] + (W[2] + 0.5 * dv_L[2]) * h)
+    W = (W[0] + dv_L[0], W[1] + dv_L[1], W[2] + dv_L[2])
+    n_cycle = st.n_cycle + 1.0
+    t_cycle = float(st.t_cycle)
+    p_c = tuple(st.p_cycle_L.tolist())
+    v_c = tuple(st.v_cycle_L.tolist())
+    if n_cycle >= n_per_cycle:
+        p, v, g = translational_step_xyz(p_c, v_c, W, S, t - t_cycle, t_cycle, onboard)
+        st.p_cycle_L = p
+        st.v_cycle_L = v
+        st.g_hold_L = g
+        st.dW_L = _ZERO3
+        st.dS_L = _ZERO3
+        st.n_cycle = 0.0
+        st.t_cycle = t
+        return p, v, True
+    g = tuple(st.g_hold_L.tolist())
+    tau = t - t_cycle
+    k = 0.5 * tau * tau
+    p = (p_c[0] + v_c[0] * tau + S[0] + g[0] * k, p_c[1] + v_c[1] * tau + S[1] + g[1] * k,
+         p_c[2] + v_c[2] * tau + S[2] + g[2] * k)
+    v = (v_c[0] + W[0] + g[0] * tau, v_c[1] + W[1] + g[1] * tau, v_c[2] + W[2] + g[2] * tau)
+    st.dW_L = W
+    st.dS_L = S
+    st.n_cycle = n_cycle
+    return p, v, False
 
 
 def _floats(a, n):
@@ -148,7 +178,7 @@ def attitude_update(q_LB, dtheta_B, dtheta_prev_B=None):
         exact: (cos(|phi|/2), sin(|phi|/2) phi/|phi|). L is inertial, so no frame-rate term.
     """
     dtheta_prev = _ZERO3 if dtheta_prev_B is None else _floats(dtheta_prev_B, 3)
-    return np.array(_attitude_update(_floats(q_LB, 4), _floats(dtheta_B, 3), dtheta_prev))
+    return np.array(attitude_update_xyz(_floats(q_LB, 4), _floats(dtheta_B, 3), dtheta_prev))
 
 
 def velocity_increment_L(q_LB_prev, dv_B, dtheta_B, dv_prev_B=None, dtheta_prev_B=None):
@@ -165,7 +195,7 @@ def velocity_increment_L(q_LB_prev, dv_B, dtheta_B, dv_prev_B=None, dtheta_prev_
     """
     dv_prev = _ZERO3 if dv_prev_B is None else _floats(dv_prev_B, 3)
     dtheta_prev = _ZERO3 if dtheta_prev_B is None else _floats(dtheta_prev_B, 3)
-    return np.array(_velocity_increment_L(_floats(q_LB_prev, 4), _floats(dv_B, 3),
+    return np.array(velocity_increment_L_xyz(_floats(q_LB_prev, 4), _floats(dv_B, 3),
                                           _floats(dtheta_B, 3), dv_prev, dtheta_prev))
 
 
@@ -183,7 +213,7 @@ def translational_step(p_L, v_L, dW_L, dS_L, dt_s, onboard: OnboardModel, *, t_s
     Returns:
         (p_L, v_L, g_mid_L): the position and velocity at t_s + dt_s and the gravity used.
     """
-    p, v, g = _translational_step(_floats(p_L, 3), _floats(v_L, 3), _floats(dW_L, 3),
+    p, v, g = translational_step_xyz(_floats(p_L, 3), _floats(v_L, 3), _floats(dW_L, 3),
                                   _floats(dS_L, 3), float(dt_s), float(t_s), onboard)
     return np.array(p), np.array(v), np.array(g)
 
@@ -203,17 +233,15 @@ def navigation_step(p_L, v_L, q_LB, dv_B, dtheta_B, prev, dt_s, onboard: Onboard
         (p_L, v_L, q_LB) at t_s + dt_s. The velocity increment uses the attitude at the start
         of the sample; the translational step has dW = dv_L, dS = dv_L dt/2 (trapezoidal).
     """
-    q = _floats(q_LB, 4)
-    dv = _floats(dv_B, 3)
-    dtheta = _floats(dtheta_B, 3)
-    dv_prev, dtheta_prev = _prev_pair(prev)
-    dW = _velocity_increment_L(q, dv, dtheta, dv_prev, dtheta_prev)
-    q_new = _attitude_update(q, dtheta, dtheta_prev)
-    h = 0.5 * float(dt_s)
-    dS = (dW[0] * h, dW[1] * h, dW[2] * h)
-    p, v, _ = _translational_step(_floats(p_L, 3), _floats(v_L, 3), dW, dS, float(dt_s),
-                                  float(t_s), onboard)
-    return np.array(p), np.array(v), np.array(q_new)
+    st = NavigatorState.zeros()
+    st.p_L = st.p_cycle_L = p_L
+    st.v_L = st.v_cycle_L = v_L
+    st.q_LB = q_LB
+    st.t_cycle = t_s
+    st.dv_prev_B, st.dtheta_prev_B = _prev_pair(prev)
+    StrapdownMechanization(onboard).advance(st, _floats(dv_B, 3), _floats(dtheta_B, 3),
+                                            float(t_s) + float(dt_s), float(dt_s))
+    return st.p_L.copy(), st.v_L.copy(), st.q_LB.copy()
 
 
 def orientation_angles(q_LB):
@@ -227,6 +255,19 @@ def orientation_angles(q_LB):
 
 # --- the system -----------------------------------------------------------------------------
 
+MECHANIZATION_FIELDS = (
+    ("dv_prev_B", 3, "m/s"),  # the last sample's increments (coning, sculling)
+    ("dtheta_prev_B", 3, "rad"),
+    ("t_cycle", 1, "s"),  # start of the current navigation cycle
+    ("p_cycle_L", 3, "m"),  # the solution at t_cycle
+    ("v_cycle_L", 3, "m/s"),
+    ("dW_L", 3, "m/s"),  # specific-force velocity increment accumulated in the cycle
+    ("dS_L", 3, "m"),  # its integral over the cycle so far
+    ("g_hold_L", 3, "m/s^2"),  # gravity for the between-cycle propagation
+    ("n_cycle", 1, "1"),  # samples accumulated in the current cycle
+)
+"""The strapdown mechanization's own state fields (:class:`StrapdownMechanization`)."""
+
 NAVIGATOR_STATE = msg.VectorLayout(
     "StrapdownNavigatorState",
     [
@@ -236,24 +277,91 @@ NAVIGATOR_STATE = msg.VectorLayout(
         ("v_L", 3, "m/s"),  # published inertial velocity, at t
         ("q_LB", 4, "1"),  # attitude, at t
         ("w_IB_B", 3, "rad/s"),  # mean body rate over the last sample, dtheta / h
-        ("dv_prev_B", 3, "m/s"),  # the last sample's increments (coning, sculling)
-        ("dtheta_prev_B", 3, "rad"),
-        ("t_cycle", 1, "s"),  # start of the current navigation cycle
-        ("p_cycle_L", 3, "m"),  # the solution at t_cycle
-        ("v_cycle_L", 3, "m/s"),
-        ("dW_L", 3, "m/s"),  # specific-force velocity increment accumulated in the cycle
-        ("dS_L", 3, "m"),  # its integral over the cycle so far
-        ("g_hold_L", 3, "m/s^2"),  # gravity for the between-cycle propagation
-        ("n_cycle", 1, "1"),  # samples accumulated in the current cycle
+        *MECHANIZATION_FIELDS,
     ],
 )
 """Discrete state of :class:`StrapdownNavigator` (one vector)."""
 
-_S = {name: NAVIGATOR_STATE.slices[name] for name in NAVIGATOR_STATE.slices}
-_I_T = NAVIGATOR_STATE.index("t")
-_I_SAMPLES = NAVIGATOR_STATE.index("samples")
-_I_T_CYCLE = NAVIGATOR_STATE.index("t_cycle")
-_I_N_CYCLE = NAVIGATOR_STATE.index("n_cycle")
+NavigatorState = NAVIGATOR_STATE.typed()
+"""Typed views of :data:`NAVIGATOR_STATE`."""
+
+
+
+class StrapdownMechanization:
+    """The SINS algorithm of this module on one IMU sample, on a navigator's typed state.
+
+    The one strapdown step of lvnav: :class:`StrapdownNavigator` and the integrated strapdown
+    navigator (:mod:`lvnav.navigation.integrated`) both fly it. Its state fields
+    (:attr:`fields`, beside the INS solution t, p_L, v_L, q_LB, w_IB_B) are the last sample's
+    increments and the navigation block's cycle (:func:`navigation_block_xyz`).
+
+    Args:
+        onboard: the onboard model giving g(X).
+        n_per_cycle: IMU samples per navigation-equation step (1: every sample).
+        aiding_until_s: before this time the pad's known altitude holds the vertical channel
+            at each navigation step (-inf: never).
+    """
+
+    platform = False
+    fields = MECHANIZATION_FIELDS
+
+    def __init__(self, onboard: OnboardModel, n_per_cycle: int = 1,
+                 aiding_until_s: float = -math.inf):
+        self.onboard = onboard
+        self.n_per_cycle = int(n_per_cycle)
+        self.aiding_until_s = float(aiding_until_s)
+
+    def initialize(self, st, t0_s: float, p0_L, v0_L) -> None:
+        """The cycle's fields at the start time t0_s."""
+        st.t_cycle = t0_s
+        st.p_cycle_L = p0_L
+        st.v_cycle_L = v0_L
+        st.g_hold_L = self.onboard.gravity_L(np.asarray(p0_L, dtype=float), t0_s)
+
+    def advance(self, st, dv, dtheta, t: float, h: float):
+        """One sample of increments dv (m/s), dtheta (rad) in B (3 floats each) of length h
+        ending at t: attitude (deviation 1), reprojection (deviation 2) and the navigation
+        block (deviation 3). Sets p_L, v_L, q_LB, w_IB_B; returns the sample's dv_L (m/s)."""
+        q = tuple(st.q_LB.tolist())
+        dv_prev = tuple(st.dv_prev_B.tolist())
+        dtheta_prev = tuple(st.dtheta_prev_B.tolist())
+        dv_L = velocity_increment_L_xyz(q, dv, dtheta, dv_prev, dtheta_prev)
+        p, v, cycle_end = navigation_block_xyz(st, dv_L, h, t, self.n_per_cycle, self.onboard)
+        if cycle_end and t < self.aiding_until_s:
+            p, v = (tuple(a.tolist()) for a in self.onboard.pad_vertical_aiding(p, v, t))
+            st.p_cycle_L = p
+            st.v_cycle_L = v
+        st.p_L = p
+        st.v_L = v
+        st.q_LB = attitude_update_xyz(q, dtheta, dtheta_prev)
+        st.w_IB_B = (dtheta[0] / h, dtheta[1] / h, dtheta[2] / h)
+        st.dv_prev_B = dv
+        st.dtheta_prev_B = dtheta
+        return dv_L
+
+    def step(self, st, u, t: float, t_last: float, h: float):
+        """The integration filter's sample: the IMU increments u (6,) compensated by the fed-back
+        bias and g-sensitivity estimates in st (:func:`lvnav.navigation.ekf.
+        compensate_increments`), then :meth:`advance`."""
+        dv, dtheta = compensate_increments(u[:3], u[3:6], st.b_a_B, st.b_g_B, h, st.k_g_B)
+        return self.advance(st, tuple(dv.tolist()), tuple(dtheta.tolist()), t, h)
+
+    def correct(self, st, dp_L, dv_L, phi_L) -> None:
+        """Apply estimated errors (truth minus estimate): p_L += dp, v_L += dv (the cycle's start
+        moves so that p at t moves by dp), q_LB = q(phi) (x) q_LB."""
+        tau = st.t - st.t_cycle
+        st.p_L = st.p_L + dp_L
+        st.v_L = st.v_L + dv_L
+        st.p_cycle_L = st.p_cycle_L + (dp_L - dv_L * tau)
+        st.v_cycle_L = st.v_cycle_L + dv_L
+        st.q_LB = correct_attitude(st.q_LB, phi_L)
+
+    @staticmethod
+    def mid_step_attitude(q0, q1) -> np.ndarray:
+        """R_LB at the middle of a covariance step from its end attitudes (the shorter way):
+        the sensor axes of the step's mean specific force."""
+        qm = q0 + q1 if float(q0 @ q1) >= 0.0 else q1 - q0
+        return quat_to_rotmat(qm / np.linalg.norm(qm))
 
 
 def samples_per_cycle(period_s: float, cycle_s: float, name: str = "navigation_period_s") -> int:
@@ -363,18 +471,17 @@ class StrapdownNavigator(LeafSystem):
                                 else float(vertical_aiding_until_s))
         offset = self._t0_s if offset_s is None else float(offset_s)
 
+        self._mechanization = StrapdownMechanization(onboard, self._n_per_cycle,
+                                                     self._aiding_until_s)
         q0 = np.asarray(q0_LB, dtype=float)
-        q0 = q0 / np.linalg.norm(q0)
-        x0 = NAVIGATOR_STATE.zeros()
-        x0[_I_T] = t0_s
-        x0[_S["p_L"]] = p0_L
-        x0[_S["v_L"]] = v0_L
-        x0[_S["q_LB"]] = q0
-        x0[_S["w_IB_B"]] = np.zeros(3) if w0_IB_B is None else w0_IB_B
-        x0[_I_T_CYCLE] = t0_s
-        x0[_S["p_cycle_L"]] = p0_L
-        x0[_S["v_cycle_L"]] = v0_L
-        x0[_S["g_hold_L"]] = onboard.gravity_L(np.asarray(p0_L, dtype=float), t0_s)
+        st = NavigatorState.zeros()
+        st.t = t0_s
+        st.p_L = p0_L
+        st.v_L = v0_L
+        st.q_LB = q0 / np.linalg.norm(q0)
+        st.w_IB_B = np.zeros(3) if w0_IB_B is None else w0_IB_B
+        self._mechanization.initialize(st, self._t0_s, p0_L, v0_L)
+        x0 = st.vector
         self._x0 = x0
 
         self._imu = self.DeclareVectorInputPort("imu_measurement", msg.IMU_INCREMENTS.size)
@@ -415,74 +522,25 @@ class StrapdownNavigator(LeafSystem):
 
     def samples_consumed(self, context) -> int:
         """The number of IMU samples consumed so far."""
-        return int(context.get_discrete_state(self._state).get_value()[_I_SAMPLES])
+        return int(NavigatorState(context.get_discrete_state(self._state).get_value()).samples)
 
     # -- events and outputs -------------------------------------------------------------
 
     def _update(self, context, discrete_state):
-        x = context.get_discrete_state(self._state).get_value()
+        st = NavigatorState(np.array(context.get_discrete_state(self._state).get_value()))
         t = context.get_time()
-        t_last = float(x[_I_T])
+        t_last = float(st.t)
         if t <= t_last:
             return EventStatus.DidNothing()  # the zero-length sample at the start instant
-        h = t - t_last
         u = self._imu.Eval(context)
-        dv = (float(u[0]), float(u[1]), float(u[2]))
-        dtheta = (float(u[3]), float(u[4]), float(u[5]))
-        xs = x.tolist()
-
-        def get(name):
-            s = _S[name]
-            return tuple(xs[s.start:s.stop])
-
-        q = get("q_LB")
-        dv_prev = get("dv_prev_B")
-        dtheta_prev = get("dtheta_prev_B")
-        dv_L = _velocity_increment_L(q, dv, dtheta, dv_prev, dtheta_prev)
-        q_new = _attitude_update(q, dtheta, dtheta_prev)
-        W = get("dW_L")
-        S = get("dS_L")
-        S = (S[0] + (W[0] + 0.5 * dv_L[0]) * h, S[1] + (W[1] + 0.5 * dv_L[1]) * h,
-             S[2] + (W[2] + 0.5 * dv_L[2]) * h)
-        W = (W[0] + dv_L[0], W[1] + dv_L[1], W[2] + dv_L[2])
-        n_cycle = xs[_I_N_CYCLE] + 1.0
-        t_cycle = xs[_I_T_CYCLE]
-        p_c = get("p_cycle_L")
-        v_c = get("v_cycle_L")
-        if n_cycle >= self._n_per_cycle:
-            p, v, g = _translational_step(p_c, v_c, W, S, t - t_cycle, t_cycle, self._onboard)
-            if t < self._aiding_until_s:
-                p, v = (tuple(a.tolist()) for a in self._onboard.pad_vertical_aiding(p, v, t))
-            xs[_S["p_cycle_L"]] = p
-            xs[_S["v_cycle_L"]] = v
-            xs[_S["g_hold_L"]] = g
-            W = S = _ZERO3
-            n_cycle = 0.0
-            xs[_I_T_CYCLE] = t
-        else:
-            g = get("g_hold_L")
-            tau = t - t_cycle
-            k = 0.5 * tau * tau
-            p = (p_c[0] + v_c[0] * tau + S[0] + g[0] * k, p_c[1] + v_c[1] * tau + S[1] + g[1] * k,
-                 p_c[2] + v_c[2] * tau + S[2] + g[2] * k)
-            v = (v_c[0] + W[0] + g[0] * tau, v_c[1] + W[1] + g[1] * tau,
-                 v_c[2] + W[2] + g[2] * tau)
-        xs[_I_T] = t
-        xs[_I_SAMPLES] += 1.0
-        xs[_S["p_L"]] = p
-        xs[_S["v_L"]] = v
-        xs[_S["q_LB"]] = q_new
-        xs[_S["w_IB_B"]] = (dtheta[0] / h, dtheta[1] / h, dtheta[2] / h)
-        xs[_S["dv_prev_B"]] = dv
-        xs[_S["dtheta_prev_B"]] = dtheta
-        xs[_S["dW_L"]] = W
-        xs[_S["dS_L"]] = S
-        xs[_I_N_CYCLE] = n_cycle
-        discrete_state.get_mutable_vector(self._state).SetFromVector(xs)
+        self._mechanization.advance(st, (float(u[0]), float(u[1]), float(u[2])),
+                                    (float(u[3]), float(u[4]), float(u[5])), t, t - t_last)
+        st.t = t
+        st.samples += 1.0
+        discrete_state.get_mutable_vector(self._state).SetFromVector(st.vector)
         return EventStatus.Succeeded()
 
     def _calc_nav_solution(self, context, output):
-        x = context.get_discrete_state(self._state).get_value()
-        output.set_value(msg.NavSolution.make(
-            x[_I_T], x[_S["p_L"]], x[_S["v_L"]], x[_S["q_LB"]], x[_S["w_IB_B"]],
-            source="sins"))
+        st = NavigatorState(context.get_discrete_state(self._state).get_value())
+        output.set_value(msg.NavSolution.make(st.t, st.p_L, st.v_L, st.q_LB, st.w_IB_B,
+                                              source="sins"))
