@@ -64,9 +64,9 @@ def test_ports_and_state_sizes(vv01):
     outputs = [plant.get_output_port(i).get_name() for i in range(plant.num_output_ports())]
     assert inputs == ["tvc_deflection", "roll_torque", "racs_torque", "engine_command",
                       "attitude_command"]
-    assert outputs == ["truth_state", "inertial_truth", "sensed_integrals", "flight_quantities"]
+    assert outputs == ["truth_state", "sensed_integrals", "flight_quantities"]
     assert plant.get_output_port(0).size() == msg.TRUTH_STATE.size
-    assert plant.get_output_port(3).size() == msg.FLIGHT_QUANTITIES.size
+    assert plant.get_output_port(2).size() == msg.FLIGHT_QUANTITIES.size
     ctx = plant.CreateDefaultContext()
     assert ctx.num_continuous_states() == STATE.size == 23
     assert ctx.num_discrete_state_groups() == 1
@@ -189,7 +189,7 @@ def test_tvc_sign_convention_and_aero_normal_force_direction(vv01):
     x2[STATE.v_IB_I] = x[STATE.v_IB_I] + R_IB @ np.array([300.0, 20.0, 0.0])
     ctx.SetContinuousState(x2)
     _fixed_inputs(plant, ctx)
-    f_with = plant.GetOutputPort("inertial_truth").Eval(ctx)[0:3].copy()
+    f_with = plant.EvalTimeDerivatives(ctx).CopyToVector()[STATE.int_specific_force_B]
     assert f_with[1] < 0.0  # normal force along -Y_B
 
 
@@ -258,7 +258,7 @@ def test_pad_hold_keeps_the_vehicle_fixed_to_the_earth(vv01):
         np.testing.assert_allclose(R_IB @ y[msg.TRUTH_STATE.w_IB_B], [0, 0, OMEGA_E_RAD_S],
                                    atol=1e-15)
         if t == -10.0:
-            f_B = plant.GetOutputPort("inertial_truth").Eval(ctx)[0:3].copy()
+            f_B = plant.EvalTimeDerivatives(ctx).CopyToVector()[STATE.int_specific_force_B]
             f_E = frame.R_EI(t) @ (R_IB @ f_B)
             g_E = gravity_plus_centrifugal_E(frame.p_EL_E, params.n_zonal)
             np.testing.assert_allclose(f_E, -g_E, rtol=1e-6)

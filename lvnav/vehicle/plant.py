@@ -9,17 +9,34 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from lvnav import messages as msg
 from lvnav.atmosphere import AtmosphereTable, DensityDispersion, WindModel
 from lvnav.earth import A_M, OMEGA_E_RAD_S, gravitation_xyz
 from lvnav.frames import geodetic_from_xyz
 from lvnav.vehicle.aerodynamics import AeroModel
+from lvnav.vehicle.dynamics import (
+    VACUUM,
+    aerodynamic_loads,
+    air_at,
+    air_velocity_B,
+    body_rotation,
+    earth_rate_B,
+    euler_rates_axisymmetric,
+    liquid_thrust,
+    pad_motion,
+    quat_rate,
+    solid_thrust,
+    thrust_force_moment_B,
+    translational_acceleration,
+)
 from lvnav.vehicle.errors import VehicleErrors
-from lvnav.vehicle.propulsion import SolidMotor, delivered_thrust, liquid_mass_flow
+from lvnav.vehicle.propulsion import SolidMotor
 from lvnav.vehicle.stack import StackModel
 from lvnav.vehicle.timeline import Timeline
 
@@ -66,6 +83,33 @@ class PlantParameters:
     gravity_enabled: bool = True  # False only for closed-form checks (rocket equation)
 
 
+class Commands(NamedTuple):
+    """The plant's command inputs at one instant (zero where the model does not read them)."""
+
+    tvc_deflection: tuple[float, float] = (0.0, 0.0)  # rad (pitch, yaw), ``TVC_DEFLECTION``
+    throttle: float = 0.0  # the liquid upper stage's engine command
+    racs_torque_B: tuple[float, float, float] = (0.0, 0.0, 0.0)  # N m
+    roll_torque: float = 0.0  # N m about X_B
+
+
+class PlantEvaluation(NamedTuple):
+    """The model evaluated at one instant (the plant's cache entry)."""
+
+    xdot: tuple[float, ...]  # the time derivative of ``STATE``
+    geodetic: tuple[float, float, float] | None  # (lat, inertial lon, h) if computed, rad, m
+    airspeed: float  # m/s
+    mach: float
+    dynamic_pressure: float  # Pa
+    alpha_total: float  # rad
+    alpha_pitch: float  # rad
+    alpha_yaw: float  # rad
+    thrust: float  # delivered, N
+    density: float  # dispersed, kg/m^3 (0 above the aerodynamic ceiling)
+
+
+_NO_EVALUATION = PlantEvaluation((0.0,) * _N, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 class LaunchVehiclePlant(LeafSystem):
     """Continuous 6-DOF truth model of the launch vehicle, with staging.
 
@@ -80,7 +124,6 @@ class LaunchVehiclePlant(LeafSystem):
         - attitude_command
         output_ports:
         - truth_state
-        - inertial_truth
         - sensed_integrals
         - flight_quantities
 
@@ -93,13 +136,18 @@ class LaunchVehiclePlant(LeafSystem):
         engine_command: the liquid upper stage's throttle, 0 or 1 (both modes).
         attitude_command: q_IB and w_IB_B that the attitude follows exactly (kinematic mode).
         truth_state: ``TRUTH_STATE``: position and velocity in I, q_IB, w_IB_B, mass, stage.
-        inertial_truth: ``INERTIAL_TRUTH``: specific force and body rate (an ideal IMU).
         sensed_integrals: ``SENSED_INTEGRALS``: running integrals of specific force and rate in
             the moving body axes, and the apparent velocity W_I; differenced by the sensors.
         flight_quantities: ``FLIGHT_QUANTITIES``: altitude, Mach, dynamic pressure, alpha ...
 
     State: continuous ``STATE`` (23: p, v, q, w, mass and the 9 sensed integrals); discrete
     (stage index 1..n, fairing attached 1/0), changed only by the timeline's events.
+
+    Evaluation: the model (:func:`evaluate`, composed of the terms in
+    :mod:`lvnav.vehicle.dynamics`) runs once per change of time, state or the inputs it reads,
+    into one cache entry; the derivatives and ``flight_quantities`` read it. ``truth_state``
+    and ``sensed_integrals`` read the state alone, so they have no direct feedthrough (in
+    kinematic mode ``truth_state`` reads ``attitude_command``).
 
     Model:
         - translation in I: ``dv/dt = g(p) + R_IB (F_thrust + F_aero) / m``, with the zonal
@@ -135,19 +183,30 @@ class LaunchVehiclePlant(LeafSystem):
         # the run's initial state is the default state, so a default context starts on the pad
         self.DeclareContinuousState(BasicVector(np.array(params.initial_state)), 0, 0, _N)
         self._disc = self.DeclareDiscreteState(np.array([1.0, 1.0]))
-        state_only = {self.all_state_ticket()}
-        everything = {self.time_ticket(), self.all_state_ticket(), self.all_input_ports_ticket()}
-        self.DeclareVectorOutputPort(
-            "truth_state", BasicVector(msg.TRUTH_STATE.size), self._calc_truth,
-            prerequisites_of_calc=everything if self._kinematic else state_only)
-        self.DeclareVectorOutputPort("inertial_truth", BasicVector(msg.INERTIAL_TRUTH.size),
-                                     self._calc_inertial, prerequisites_of_calc=everything)
+        # The model is evaluated once per context change, into one cache entry that the
+        # derivatives and flight_quantities read. It depends on the inputs that the mode reads;
+        # truth_state and sensed_integrals read only the state (and truth_state the attitude
+        # command in kinematic mode), so the closed loop has no algebraic loop through the plant.
+        commands = ((self._attitude, self._engine) if self._kinematic else
+                    (self._tvc, self._roll, self._racs, self._engine))
+        now = {self.time_ticket(), self.xc_ticket(), self.xd_ticket()}
+        self._eval_cache = self.DeclareCacheEntry(
+            "model evaluation",
+            ValueProducer(allocate=AbstractValue.Make(_NO_EVALUATION).Clone,
+                          calc=self._calc_evaluation),
+            now | {self.input_port_ticket(port.get_index()) for port in commands})
+        truth = now | ({self.input_port_ticket(self._attitude.get_index())}
+                       if self._kinematic else set())
+        self.DeclareVectorOutputPort("truth_state", BasicVector(msg.TRUTH_STATE.size),
+                                     self._calc_truth, prerequisites_of_calc=truth)
         self.DeclareVectorOutputPort("sensed_integrals",
                                      BasicVector(msg.SENSED_INTEGRALS.size),
-                                     self._calc_integrals, prerequisites_of_calc=state_only)
+                                     self._calc_integrals,
+                                     prerequisites_of_calc={self.xc_ticket()})
         self.DeclareVectorOutputPort("flight_quantities",
                                      BasicVector(msg.FLIGHT_QUANTITIES.size),
-                                     self._calc_flight, prerequisites_of_calc=everything)
+                                     self._calc_flight,
+                                     prerequisites_of_calc={self._eval_cache.ticket()})
         for st in params.timeline.solid_stages:
             # Ignition and burnout are declared too, so that the integrator steps exactly
             # onto the thrust table's ends.
@@ -169,8 +228,8 @@ class LaunchVehiclePlant(LeafSystem):
         context.SetDiscreteState(0, np.array([1.0, 1.0]))
 
     def _configuration(self, context) -> tuple[int, bool]:
-        d = context.get_discrete_state(0).get_value()
-        return int(d[0]), d[1] > 0.5
+        stage, fairing = context.get_discrete_state(0).get_value().tolist()
+        return int(stage), fairing > 0.5
 
     # -- events --------------------------------------------------------------------------
 
@@ -204,201 +263,28 @@ class LaunchVehiclePlant(LeafSystem):
 
     # -- the model -----------------------------------------------------------------------
 
-    def _evaluate(self, context, full: bool):
-        """The model at this instant.
+    def _commands(self, context, t: float, k: int) -> Commands:
+        """Read the command inputs that the model reads at time ``t`` flying stage ``k``."""
+        if t < 0.0:  # clamped to the pad: no command acts
+            return Commands()
+        solid = k <= len(self._p.motors)
+        throttle = 0.0 if solid else float(self._engine.Eval(context)[0])
+        if self._kinematic:
+            return Commands(throttle=throttle)
+        return Commands(tuple(self._tvc.Eval(context).tolist()) if solid else (0.0, 0.0),
+                        throttle, tuple(self._racs.Eval(context).tolist()),
+                        float(self._roll.Eval(context)[0]))
 
-        Returns ``(xdot, f_B, w_B, q_IB, extras)``: the state derivative as a list, specific
-        force and body rate in B, the attitude used, and (when ``full``) the flight quantities.
-        """
-        p = self._p
+    def _calc_evaluation(self, context, value) -> None:
         t = context.get_time()
         x = context.get_continuous_state_vector().CopyToVector().tolist()
         k, fairing_on = self._configuration(context)
-        px, py, pz, vx, vy, vz = x[0], x[1], x[2], x[3], x[4], x[5]
-        m = x[13]
-        wE = OMEGA_E_RAD_S
-
-        if self._kinematic:
-            a = self._attitude.Eval(context)
-            q0, q1, q2, q3 = float(a[0]), float(a[1]), float(a[2]), float(a[3])
-            wx, wy, wz = float(a[4]), float(a[5]), float(a[6])
-        else:
-            q0, q1, q2, q3 = x[6], x[7], x[8], x[9]
-            wx, wy, wz = x[10], x[11], x[12]
-        n = 1.0 / math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-        q0, q1, q2, q3 = q0 * n, q1 * n, q2 * n, q3 * n
-        # R_IB (B -> I), row-major
-        r00 = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
-        r01 = 2.0 * (q1 * q2 - q0 * q3)
-        r02 = 2.0 * (q1 * q3 + q0 * q2)
-        r10 = 2.0 * (q1 * q2 + q0 * q3)
-        r11 = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
-        r12 = 2.0 * (q2 * q3 - q0 * q1)
-        r20 = 2.0 * (q1 * q3 - q0 * q2)
-        r21 = 2.0 * (q2 * q3 + q0 * q1)
-        r22 = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
-
-        if p.gravity_enabled:
-            gx, gy, gz = gravitation_xyz(px, py, pz, p.n_zonal)
-        else:
-            gx = gy = gz = 0.0
-
-        if t < 0.0:  # clamped to the rotating Earth on the pad
-            # w_IB = w_IE: the body rate is Earth's rate, in B
-            wx, wy, wz = r20 * wE, r21 * wE, r22 * wE
-            ax, ay, az = -wE * vy, wE * vx, 0.0  # a = w_IE x v, v = w_IE x p
-            fI = (ax - gx, ay - gy, az - gz)
-            fx = r00 * fI[0] + r10 * fI[1] + r20 * fI[2]
-            fy = r01 * fI[0] + r11 * fI[1] + r21 * fI[2]
-            fz = r02 * fI[0] + r12 * fI[1] + r22 * fI[2]
-            xdot = [vx, vy, vz, ax, ay, az]
-            xdot += _quat_rate(q0, q1, q2, q3, wx, wy, wz) if not self._kinematic else [0.0] * 4
-            xdot += [0.0, 0.0, 0.0, 0.0, fx, fy, fz, wx, wy, wz, fI[0], fI[1], fI[2]]
-            extras = self._flight_at_rest(px, py, pz, t) if full else None
-            return xdot, (fx, fy, fz), (wx, wy, wz), (q0, q1, q2, q3), extras
-
-        mp, s_cg, ixx, iyy = p.stack.properties(k, fairing_on, m)
-        cg_y, cg_z = p.errors.cg_offset_m
-
-        # Air data (the geodetic height is at least r - a: far above the ceiling, none needed)
-        r_now = math.sqrt(px * px + py * py + pz * pz)
-        if full or r_now < A_M + p.aero.ceiling_m + 1000.0:
-            lat, lon_I, h = geodetic_from_xyz(px, py, pz)
-        else:
-            lat, lon_I, h = 0.0, 0.0, r_now - A_M
-        # velocity relative to the air, in I: v - w_IE x p - wind
-        ux, uy, uz = vx + wE * py, vy - wE * px, vz
-        pressure = 0.0
-        rho = 0.0
-        sound = 0.0
-        aero_on = h < p.aero.ceiling_m
-        if aero_on:
-            _, pressure, rho, sound = p.atmosphere.at(h)
-            if p.density is not None:
-                rho *= p.density.factor(h)
-            we, wn, wu = p.wind.wind_enu(h, t)
-            if we != 0.0 or wn != 0.0 or wu != 0.0:
-                sl, cl = math.sin(lat), math.cos(lat)
-                so, co = math.sin(lon_I), math.cos(lon_I)
-                ux -= -so * we - sl * co * wn + cl * co * wu
-                uy -= co * we - sl * so * wn + cl * so * wu
-                uz -= cl * wn + sl * wu
-        # air velocity in B = R_BI u
-        ub = r00 * ux + r10 * uy + r20 * uz
-        vb = r01 * ux + r11 * uy + r21 * uz
-        wb = r02 * ux + r12 * uy + r22 * uz
-        airspeed = math.sqrt(ub * ub + vb * vb + wb * wb)
-
-        # Thrust
-        thrust = 0.0
-        mdot = 0.0
-        n_solid = len(p.motors)
-        if k <= n_solid:
-            st = p.timeline.solid_stages[k - 1]
-            motor = p.motors[k - 1]
-            f_vac = motor.vacuum_thrust(t - st.ignition_s)
-            if f_vac > 0.0:
-                mdot = f_vac / motor.exhaust_velocity_m_s
-                thrust = delivered_thrust(f_vac, pressure, motor.exit_area_m2)
-        elif mp > 0.0:
-            throttle = float(self._engine.Eval(context)[0])
-            if throttle > 0.0:
-                throttle = min(throttle, 1.0)
-                f_vac = throttle * p.liquid_thrust_N
-                mdot = liquid_mass_flow(f_vac, p.liquid_isp_s)
-                thrust = f_vac
-        fbx = fby = fbz = 0.0
-        mx = my = mz = 0.0
-        if thrust > 0.0:
-            cfg = p.stack.configuration(k, fairing_on)
-            i = k - 1
-            ep, ey = p.errors.misalignment_rad[i]
-            oy, oz = p.errors.offset_m[i]
-            if self._kinematic or k > n_solid:
-                dp = dy = 0.0
-            else:
-                d = self._tvc.Eval(context)
-                dp, dy = float(d[0]), float(d[1])
-            ap, ay_ = dp + ep, dy + ey
-            cb = math.cos(ay_)
-            fbx = thrust * math.cos(ap) * cb
-            fby = -thrust * math.sin(ap) * cb
-            fbz = thrust * math.sin(ay_)
-            rx, ry, rz = s_cg - cfg.nozzle_pivot_station_m, oy - cg_y, oz - cg_z
-            mx = ry * fbz - rz * fby
-            my = rz * fbx - rx * fbz
-            mz = rx * fby - ry * fbx
-
-        # Aerodynamics
-        qbar = mach = alpha = alpha_p = alpha_y = 0.0
-        if aero_on and airspeed > 1e-3:
-            qbar = 0.5 * rho * airspeed * airspeed
-            mach = airspeed / sound
-            lateral = math.sqrt(vb * vb + wb * wb)
-            alpha = math.atan2(lateral, ub)
-            alpha_p = math.atan2(-vb, ub)
-            alpha_y = math.atan2(wb, ub)
-            ca, cn, s_cp = p.aero.coefficients(mach, alpha)
-            qs = qbar * p.aero.reference_area_m2
-            fax = -ca * qs
-            fay = faz = 0.0
-            if lateral > 0.0:
-                fay = -cn * qs * vb / lateral
-                faz = -cn * qs * wb / lateral
-            rx, ry, rz = s_cg - s_cp, -cg_y, -cg_z
-            mx += ry * faz - rz * fay
-            my += rz * fax - rx * faz
-            mz += rx * fay - ry * fax
-            if p.aero.pitch_damping != 0.0:
-                ell = p.aero.reference_length_m
-                c = p.aero.pitch_damping * qs * ell * ell / (2.0 * airspeed)
-                my += c * wy
-                mz += c * wz
-            fbx += fax
-            fby += fay
-            fbz += faz
-
-        if not self._kinematic:
-            rc = self._racs.Eval(context)
-            mx += float(rc[0])
-            my += float(rc[1])
-            mz += float(rc[2])
-        if not self._kinematic:
-            mx += float(self._roll.Eval(context)[0])
-
-        inv_m = 1.0 / m
-        fx, fy, fz = fbx * inv_m, fby * inv_m, fbz * inv_m
-        fIx = r00 * fx + r01 * fy + r02 * fz
-        fIy = r10 * fx + r11 * fy + r12 * fz
-        fIz = r20 * fx + r21 * fy + r22 * fz
-        xdot = [vx, vy, vz, gx + fIx, gy + fIy, gz + fIz]
-        if self._kinematic:
-            xdot += [0.0] * 7
-        else:
-            izz = iyy
-            xdot += _quat_rate(q0, q1, q2, q3, wx, wy, wz)
-            xdot += [
-                (mx - (wy * izz * wz - wz * iyy * wy)) / ixx,
-                (my - (wz * ixx * wx - wx * izz * wz)) / iyy,
-                (mz - (wx * iyy * wy - wy * ixx * wx)) / izz,
-            ]
-        xdot += [-mdot, fx, fy, fz, wx, wy, wz, fIx, fIy, fIz]
-        extras = None
-        if full:
-            lon_E = math.remainder(lon_I - (p.S0_rad + wE * t), 2.0 * math.pi)
-            ve = (vx + wE * py, vy - wE * px, vz)
-            extras = (h, lat, lon_E, airspeed, mach, qbar, alpha, alpha_p, alpha_y, thrust,
-                      rho, math.sqrt(ve[0] ** 2 + ve[1] ** 2 + ve[2] ** 2))
-        return xdot, (fx, fy, fz), (wx, wy, wz), (q0, q1, q2, q3), extras
-
-    def _flight_at_rest(self, px, py, pz, t):
-        lat, lon_I, h = geodetic_from_xyz(px, py, pz)
-        T, pressure, rho, sound = self._p.atmosphere.at(h)
-        lon_E = math.remainder(lon_I - (self._p.S0_rad + OMEGA_E_RAD_S * t), 2.0 * math.pi)
-        return (h, lat, lon_E, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rho, 0.0)
+        attitude = self._attitude.Eval(context).tolist() if self._kinematic else x[6:13]
+        value.set_value(evaluate(self._p, t, x, k, fairing_on, attitude,
+                                 self._commands(context, t, k)))
 
     def DoCalcTimeDerivatives(self, context, derivatives):  # noqa: N802 (Drake's name)
-        xdot = self._evaluate(context, full=False)[0]
+        xdot = self._eval_cache.Eval(context).xdot
         derivatives.get_mutable_vector().SetFromVector(np.array(xdot))
 
     # -- outputs -------------------------------------------------------------------------
@@ -415,27 +301,134 @@ class LaunchVehiclePlant(LeafSystem):
             y[6:10] = a[0:4] / np.linalg.norm(a[0:4])
             y[10:13] = a[4:7]
         elif context.get_time() < 0.0:
-            _, _, w, _, _ = self._evaluate(context, full=False)
-            y[10:13] = w
+            _, R_IB = body_rotation(*x[6:10].tolist())
+            y[10:13] = earth_rate_B(R_IB)
         output.SetFromVector(y)
-
-    def _calc_inertial(self, context, output):
-        _, f, w, _, _ = self._evaluate(context, full=False)
-        output.SetFromVector(np.array([f[0], f[1], f[2], w[0], w[1], w[2]]))
 
     def _calc_integrals(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[14:23])
 
     def _calc_flight(self, context, output):
-        extras = self._evaluate(context, full=True)[4]
-        output.SetFromVector(np.array(extras))
+        x = context.get_continuous_state_vector().CopyToVector().tolist()
+        output.SetFromVector(np.array(flight_quantities(
+            self._p, context.get_time(), x, self._eval_cache.Eval(context))))
 
 
-def _quat_rate(q0, q1, q2, q3, wx, wy, wz) -> list[float]:
-    """dq/dt = 1/2 q (x) (0, w_B) for q = q_IB (the paper's [E'] / E* kinematics, DESIGN §5)."""
-    return [
-        0.5 * (-q1 * wx - q2 * wy - q3 * wz),
-        0.5 * (q0 * wx + q2 * wz - q3 * wy),
-        0.5 * (q0 * wy + q3 * wx - q1 * wz),
-        0.5 * (q0 * wz + q1 * wy - q2 * wx),
-    ]
+def evaluate(p: PlantParameters, t: float, x: list[float], k: int, fairing_on: bool,
+             attitude: list[float], commands: Commands) -> PlantEvaluation:
+    """The model at one instant: the state derivative and the air data of the flight.
+
+    Args:
+        p: the run's parameters.
+        t: time from lift-off, s.
+        x: the continuous state (``STATE``), as floats.
+        k, fairing_on: the configuration (stage flying, fairing attached).
+        attitude: ``q_IB`` (normalised here) and ``w_IB_B``, 7 floats: the state's in six_dof
+            mode, the ``attitude_command``'s in kinematic mode.
+        commands: the command inputs (read only where the model uses them).
+    """
+    kinematic = p.mode == "kinematic"
+    p_I, v_I = (x[0], x[1], x[2]), (x[3], x[4], x[5])
+    m = x[13]
+    (q0, q1, q2, q3), R_IB = body_rotation(attitude[0], attitude[1], attitude[2], attitude[3])
+    wx, wy, wz = attitude[4], attitude[5], attitude[6]
+    g_I = gravitation_xyz(x[0], x[1], x[2], p.n_zonal) if p.gravity_enabled else (0.0, 0.0, 0.0)
+
+    if t < 0.0:  # clamped to the rotating Earth on the pad
+        (wx, wy, wz), a_I, fI, f_B = pad_motion(R_IB, v_I, g_I)
+        xdot = [*v_I, *a_I]
+        xdot += quat_rate(q0, q1, q2, q3, wx, wy, wz) if not kinematic else [0.0] * 4
+        xdot += [0.0, 0.0, 0.0, 0.0, *f_B, wx, wy, wz, *fI]
+        return PlantEvaluation(tuple(xdot), None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    mp, s_cg, ixx, iyy = p.stack.properties(k, fairing_on, m)
+    cg_offset = p.errors.cg_offset_m
+
+    # Air data (the geodetic height is at least r - a: far above the ceiling, none needed)
+    px, py, pz = p_I
+    r_now = math.sqrt(px * px + py * py + pz * pz)
+    geodetic = None
+    if r_now < A_M + p.aero.ceiling_m + 1000.0:
+        geodetic = geodetic_from_xyz(px, py, pz)
+        lat, lon_I, h = geodetic
+    else:
+        lat, lon_I, h = 0.0, 0.0, r_now - A_M
+    air = air_at(h, t, p.atmosphere, p.density, p.wind, p.aero.ceiling_m)
+    u_B, airspeed = air_velocity_B(p_I, v_I, R_IB, (air or VACUUM).wind_enu_m_s, lat, lon_I)
+
+    # Thrust
+    thrust = mdot = 0.0
+    n_solid = len(p.motors)
+    pressure = (air or VACUUM).pressure_Pa
+    if k <= n_solid:
+        burn_time = t - p.timeline.solid_stages[k - 1].ignition_s
+        thrust, mdot = solid_thrust(p.motors[k - 1], burn_time, pressure)
+    elif mp > 0.0:
+        thrust, mdot = liquid_thrust(commands.throttle, p.liquid_thrust_N, p.liquid_isp_s)
+    fbx = fby = fbz = 0.0
+    mx = my = mz = 0.0
+    if thrust > 0.0:
+        i = k - 1
+        deflection = (0.0, 0.0) if kinematic or k > n_solid else commands.tvc_deflection
+        (fbx, fby, fbz), (mx, my, mz) = thrust_force_moment_B(
+            thrust, deflection, p.errors.misalignment_rad[i], s_cg, cg_offset,
+            p.stack.configuration(k, fairing_on).nozzle_pivot_station_m, p.errors.offset_m[i])
+
+    # Aerodynamics
+    loads = None
+    if air is not None:
+        loads = aerodynamic_loads(u_B, airspeed, air, p.aero, s_cg, cg_offset, (wx, wy, wz))
+    if loads is not None:
+        mx += loads.moment_B[0]
+        my += loads.moment_B[1]
+        mz += loads.moment_B[2]
+        if loads.damping_moment_B is not None:
+            my += loads.damping_moment_B[1]
+            mz += loads.damping_moment_B[2]
+        fbx += loads.force_B[0]
+        fby += loads.force_B[1]
+        fbz += loads.force_B[2]
+
+    if not kinematic:
+        mx += commands.racs_torque_B[0]
+        my += commands.racs_torque_B[1]
+        mz += commands.racs_torque_B[2]
+        mx += commands.roll_torque
+
+    f_B, fI, a_I = translational_acceleration(g_I, R_IB, (fbx, fby, fbz), m)
+    xdot = [*v_I, *a_I]
+    if kinematic:
+        xdot += [0.0] * 7
+    else:
+        xdot += quat_rate(q0, q1, q2, q3, wx, wy, wz)
+        xdot += euler_rates_axisymmetric((mx, my, mz), (wx, wy, wz), ixx, iyy)
+    xdot += [-mdot, *f_B, wx, wy, wz, *fI]
+    if loads is None:
+        return PlantEvaluation(tuple(xdot), geodetic, airspeed, 0.0, 0.0, 0.0, 0.0, 0.0, thrust,
+                               0.0 if air is None else air.density_kg_m3)
+    return PlantEvaluation(tuple(xdot), geodetic, airspeed, loads.mach,
+                           loads.dynamic_pressure_Pa, loads.alpha_total_rad,
+                           loads.alpha_pitch_rad, loads.alpha_yaw_rad, thrust,
+                           air.density_kg_m3)
+
+
+def flight_quantities(p: PlantParameters, t: float, x: list[float],
+                      evaluation: PlantEvaluation) -> tuple[float, ...]:
+    """``FLIGHT_QUANTITIES`` from the state ``x`` and the model's evaluation at ``t``.
+
+    On the pad (t < 0) the vehicle is at rest in the undispersed air.
+    """
+    px, py, pz, vx, vy, vz = x[0], x[1], x[2], x[3], x[4], x[5]
+    wE = OMEGA_E_RAD_S
+    if evaluation.geodetic is None:
+        lat, lon_I, h = geodetic_from_xyz(px, py, pz)
+    else:
+        lat, lon_I, h = evaluation.geodetic
+    lon_E = math.remainder(lon_I - (p.S0_rad + wE * t), 2.0 * math.pi)
+    if t < 0.0:
+        rho = p.atmosphere.at(h)[2]
+        return (h, lat, lon_E, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rho, 0.0)
+    e = evaluation
+    ve = (vx + wE * py, vy - wE * px, vz)
+    return (h, lat, lon_E, e.airspeed, e.mach, e.dynamic_pressure, e.alpha_total, e.alpha_pitch,
+            e.alpha_yaw, e.thrust, e.density, math.sqrt(ve[0] ** 2 + ve[1] ** 2 + ve[2] ** 2))
