@@ -72,15 +72,6 @@ TRUTH_STATE = VectorLayout(
 )
 """Truth state of the vehicle: the plant's `truth_state` output port."""
 
-INERTIAL_TRUTH = VectorLayout(
-    "InertialTruth",
-    [
-        ("specific_force_B", 3, "m/s^2"),  # non-gravitational acceleration, in B
-        ("w_IB_B", 3, "rad/s"),  # angular velocity, in B
-    ],
-)
-"""What an ideal IMU senses at this instant: the plant's `inertial_truth` output port."""
-
 SENSED_INTEGRALS = VectorLayout(
     "SensedIntegrals",
     [

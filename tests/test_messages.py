@@ -18,7 +18,7 @@ LAYOUTS = [v for v in vars(msg).values() if isinstance(v, VectorLayout)]
 def test_all_layouts_found():
     """Reference: the module's list of port layouts."""
     names = {lay.name for lay in LAYOUTS}
-    assert {"TruthState", "InertialTruth", "SensedIntegrals", "FlightQuantities",
+    assert {"TruthState", "SensedIntegrals", "FlightQuantities",
             "TvcDeflection", "RollTorque", "AttitudeTorque", "EngineCommand",
             "AttitudeCommand"} <= names
 
@@ -63,8 +63,6 @@ def test_truth_state_slices():
 
 def test_other_slices():
     """Reference: hand count of the other layouts' groups."""
-    assert msg.INERTIAL_TRUTH.size == 6
-    assert msg.INERTIAL_TRUTH.w_IB_B == slice(3, 6)
     assert msg.SENSED_INTEGRALS.W_I == slice(6, 9)
     assert msg.FLIGHT_QUANTITIES.size == 12
     assert msg.FLIGHT_QUANTITIES.index("speed_E") == 11
