@@ -72,6 +72,53 @@ def test_ports_and_state_sizes(vv01):
     assert ctx.num_discrete_state_groups() == 1
 
 
+@pytest.mark.parametrize("mode", ["six_dof", "kinematic"])
+def test_only_flight_quantities_feeds_through_from_the_inputs(vv01, mode):
+    """The closed loop plant -> sensors -> onboard -> plant builds only if truth_state and
+    sensed_integrals do not depend on the inputs (DESIGN section 10); in kinematic mode
+    truth_state is the attitude command. flight_quantities reads the inputs of the mode."""
+    s = copy.deepcopy(vv01)
+    s.simulation.plant_mode = mode
+    plant = LaunchVehiclePlant(plant_parameters(s))
+    read = ({"attitude_command", "engine_command"} if mode == "kinematic" else
+            {"tvc_deflection", "roll_torque", "racs_torque", "engine_command"})
+    for i in range(plant.num_input_ports()):
+        name = plant.get_input_port(i).get_name()
+        through = {plant.get_output_port(j).get_name()
+                   for j in range(plant.num_output_ports()) if plant.HasDirectFeedthrough(i, j)}
+        expected = {"flight_quantities"} if name in read else set()
+        if mode == "kinematic" and name == "attitude_command":
+            expected.add("truth_state")
+        assert through == expected, name
+
+
+def test_the_model_is_evaluated_once_for_the_derivatives_and_the_outputs(vv01, monkeypatch):
+    """One cache entry: the derivatives and flight_quantities at one context share one
+    evaluation, and a new state makes a new one."""
+    calls = []
+    evaluate = LaunchVehiclePlant._calc_evaluation
+
+    def counted(self, context, value):
+        calls.append(context.get_time())
+        evaluate(self, context, value)
+
+    monkeypatch.setattr(LaunchVehiclePlant, "_calc_evaluation", counted)
+    params = _six_dof(vv01)
+    plant = LaunchVehiclePlant(params)
+    ctx = plant.CreateDefaultContext()
+    ctx.SetTime(10.0)
+    _fixed_inputs(plant, ctx)
+    xdot = plant.EvalTimeDerivatives(ctx).CopyToVector()
+    fq = plant.GetOutputPort("flight_quantities").Eval(ctx)
+    plant.GetOutputPort("truth_state").Eval(ctx)
+    assert calls == [10.0]
+    assert fq[msg.FLIGHT_QUANTITIES.index("thrust")] > 0.0 and xdot[STATE.index("mass")] < 0.0
+    ctx.SetContinuousState(np.array(params.initial_state) * (1.0 + 1e-9))
+    plant.GetOutputPort("flight_quantities").Eval(ctx)
+    plant.EvalTimeDerivatives(ctx)
+    assert calls == [10.0, 10.0]
+
+
 def test_coasting_orbit_keeps_its_energy_over_one_orbit(vv01):
     """Two-body problem (J2 off, thrust and aerodynamics off): the specific orbital energy
     v^2/2 - GM/r is constant; over one orbit it must hold to 1e-7 relative."""
