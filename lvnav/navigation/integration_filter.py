@@ -178,6 +178,15 @@ class Scheme:
     def clock(self, st) -> tuple[float, float]:
         return math.nan, math.nan
 
+    @staticmethod
+    def _working_copies(st, late: bool):
+        """(x, P, p_now, v_now, p_ref, v_ref): copies of the filter and of the INS solution now,
+        and the solution an epoch's innovation is formed against (the previous sample's for a
+        late epoch)."""
+        p_now, v_now = st.p_L.copy(), st.v_L.copy()
+        return (st.x.copy(), st.P.copy(), p_now, v_now,
+                st.p_prev_L.copy() if late else p_now, st.v_prev_L.copy() if late else v_now)
+
 
 class Uncoupled(Scheme):
     """The INS position and velocity replaced by each GPS fix (module docstring)."""
@@ -198,11 +207,7 @@ class Uncoupled(Scheme):
         st.P_2nd = ekf.second_order_attitude_moment(P[ekf.PHI, ekf.PHI], dS, dW)
 
     def update(self, filt, st, t, m, late):
-        x = st.x.copy()
-        P = st.P.copy()
-        p_now, v_now = st.p_L.copy(), st.v_L.copy()
-        p_ref = st.p_prev_L.copy() if late else p_now
-        v_ref = st.v_prev_L.copy() if late else v_now
+        x, P, p_now, v_now, p_ref, v_ref = self._working_copies(st, late)
         R = filt.fix_covariance(m)
         y = np.concatenate([m.p_L, m.v_L]) - np.concatenate([p_ref, v_ref])
         P_pv = P[:6, :6] + st.P_2nd.reshape(6, 6)
@@ -262,11 +267,7 @@ class Loose(Scheme):
         return sigma
 
     def update(self, filt, st, t, m, late):
-        x = st.x.copy()
-        P = st.P.copy()
-        p_now, v_now = st.p_L.copy(), st.v_L.copy()
-        p_ref = st.p_prev_L.copy() if late else p_now
-        v_ref = st.v_prev_L.copy() if late else v_now
+        x, P, p_now, v_now, p_ref, v_ref = self._working_copies(st, late)
         z = np.concatenate([m.p_L, m.v_L])
         R = filt.fix_covariance(m)
         if self.has_fix_bias:
@@ -408,10 +409,7 @@ class Tight(Scheme):
         k = len(obs)
         if k == 0:
             return
-        x = st.x.copy()
-        P = st.P.copy()
-        p_ref = st.p_prev_L.copy() if late else st.p_L.copy()
-        v_ref = st.v_prev_L.copy() if late else st.v_L.copy()
+        x, P, _, _, p_ref, v_ref = self._working_copies(st, late)
         frame = filt.frame
         sats = (obs.sat_p_E, obs.sat_v_E, obs.sat_clock_s, obs.sat_clock_drift)
         corr = corr_rate = None
