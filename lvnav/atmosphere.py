@@ -63,6 +63,7 @@ from typing import NamedTuple
 import numpy as np
 
 from lvnav.earth import G0_M_S2
+from lvnav.models.processes import GaussMarkov, ar1_filter
 from lvnav.tables import interp
 
 # ---------------------------------------------------------------------------------------------
@@ -282,13 +283,6 @@ def _cumulative_trapezoid(y: np.ndarray, x: np.ndarray) -> np.ndarray:
     out = np.zeros(y.shape)
     np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(x), out=out[1:])
     return out
-
-
-def _lfilter_ar1(phi: float, drive: np.ndarray) -> np.ndarray:
-    """y[k] = phi y[k-1] + drive[k], y[-1] = 0 (scipy.signal.lfilter, imported on first use)."""
-    from scipy.signal import lfilter  # deferred: scipy.signal costs ~0.4 s to import
-
-    return lfilter([1.0], [1.0, -phi], drive)
 
 
 class _UpperProfile(NamedTuple):
@@ -617,12 +611,13 @@ def _strictly_increasing(name: str, values: np.ndarray) -> None:
         )
 
 
-def _gauss_markov(rng: np.random.Generator, count: int, phi: float, sigma: float) -> np.ndarray:
-    """Stationary first-order Gauss-Markov sequence, exact AR(1), started from N(0, sigma^2)."""
+def _stationary_sequence(rng: np.random.Generator, count: int, process: GaussMarkov,
+                         step_m: float) -> np.ndarray:
+    """``count`` nodes ``step_m`` apart of a Gauss-Markov process along altitude, exact AR(1),
+    started from its stationary N(0, sigma^2) (``count`` standard normals, the first for the
+    start)."""
     w = rng.standard_normal(count)
-    drive = sigma * math.sqrt(1.0 - phi * phi) * w
-    drive[0] = sigma * w[0]
-    return _lfilter_ar1(phi, drive)
+    return process.sequence(step_m, w[1:], process.sigma * w[0])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -686,8 +681,7 @@ class DensityDispersion:
         _require_positive(correlation_length_m=correlation_length_m, top_m=top_m, step_m=step_m)
         count = math.ceil(top_m / step_m) + 1
         altitude = step_m * np.arange(count)
-        phi = math.exp(-step_m / correlation_length_m)
-        delta = _gauss_markov(rng, count, phi, sigma)
+        delta = _stationary_sequence(rng, count, GaussMarkov(sigma, correlation_length_m), step_m)
         return cls(altitude, np.maximum(1.0 + delta, cls.MIN_FACTOR))
 
     def factor(self, altitude_m: float) -> float:
@@ -909,11 +903,11 @@ def _dryden_lateral_sequence(
     drive2 = np.empty(count)
     drive2[0] = start[1]
     drive2[1:] = w[1]
-    x2 = _lfilter_ar1(phi, drive2)
+    x2 = ar1_filter(phi, drive2)
     drive1 = np.empty(count)
     drive1[0] = start[0]
     drive1[1:] = transition[0, 1] * x2[:-1] + w[0]
-    x1 = _lfilter_ar1(phi, drive1)
+    x1 = ar1_filter(phi, drive1)
     return sigma * (output[0] * x1 + output[1] * x2)
 
 
@@ -1003,7 +997,7 @@ class DrydenTurbulence:
         count = math.ceil(top_m / step_m) + 1
         altitude = np.minimum(step_m * np.arange(count), top_m)
         altitude[-1] = top_m
-        u = _gauss_markov(rng, count, math.exp(-step_m / length_u_m), sigma_u_m_s)
+        u = _stationary_sequence(rng, count, GaussMarkov(sigma_u_m_s, length_u_m), step_m)
         v = _dryden_lateral_sequence(rng, count, length_v_m, step_m, sigma_v_m_s)
         w = _dryden_lateral_sequence(rng, count, length_w_m, step_m, sigma_w_m_s)
         fade_start = (1.0 - cls.FADE_FRACTION) * top_m

@@ -35,6 +35,7 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
+from lvnav.models.processes import gauss_markov_step
 from lvnav.navigation import ekf
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import navigation_step
@@ -149,7 +150,7 @@ def test_augmented_propagation_with_coupled_states_matches_van_loan():
     dt = 0.1
     Phi, Q = ekf.van_loan(F_full, q_full, dt)
     ref = Phi @ P0 @ Phi.T + Q
-    decay, q_aug = ekf.gauss_markov_step(dt, [T] * 3 + [math.inf] * 3, [sigma] * 3 + [s_k] * 3)
+    decay, q_aug = gauss_markov_step(dt, [T] * 3 + [math.inf] * 3, [sigma] * 3 + [s_k] * 3)
     r_L = ekf.geocentric_L(FRAME, [2e4, 6e4, 1e3])
     f_L = np.array([8.0, 35.0, -2.0])
     scale = np.sqrt(np.outer(np.diag(ref), np.diag(ref)))

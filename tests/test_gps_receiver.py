@@ -1,12 +1,10 @@
-"""The GPS constellation and receiver: satellite states and errors, the measurement model, the
-receiver clock, and the two systems.
+"""The GPS constellation and receiver: satellite states and errors, the measurement model, and
+the two systems (the receiver clock's process is tested in test_processes.py).
 
 References: IS-GPS-200 (the broadcast user algorithm of ``satellite_states``, validated
 against IGS products in test_gps_ephemeris.py; the Earth-rotation correction 20.3.3.4.3.4),
 closed forms of the light-time equation (a satellite at rest in inertial space; one moving
-uniformly, a quadratic), the Allan variance of the two-state clock
-sigma_y^2(tau) = h0 / (2 tau) + (2 pi^2 / 3) h-2 tau (Brown and Hwang, section 9.3) measured
-with lvnav.analysis.allan (IEEE Std 952), the DLL and FLL thermal-noise formulas of Kaplan and
+uniformly, a quadratic), the DLL and FLL thermal-noise formulas of Kaplan and
 Hegarty ("Understanding GPS", 2nd ed., eq. 5.74 and 5.76) evaluated by hand, the Chapman
 layer integrated numerically (scipy quad), and the real data files of tests/data/gnss
 (brdc1820.10n, yuma377.txt; README).
@@ -23,8 +21,8 @@ from scipy.integrate import quad
 from test_gps_data import gnss_path
 
 from lvnav import messages as msg
-from lvnav.analysis.allan import allan_deviation
 from lvnav.frames import LaunchFrame, R_EN_enu, geodetic_to_ecef, rotmat_to_quat, w_IE_I
+from lvnav.models.processes import GaussMarkov
 from lvnav.navigation.gps_pvt import GpsNavigator
 from lvnav.rng import element_rng
 from lvnav.sensors.gps import (
@@ -37,24 +35,19 @@ from lvnav.sensors.gps import (
 )
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas, rtn_axes_E
 from lvnav.sensors.gps.receiver_model import (
-    OCXO,
-    TCXO,
     AntennaPattern,
     MultipathParameters,
     ReceiverModel,
     ReceiverParameters,
     TrackingLoops,
-    clock_process_noise,
     code_noise_sigma_m,
     ionosphere_height_factor,
     ionosphere_height_factor_rate,
     light_time_geometry,
     multipath_sigma_m,
-    propagate_multipath,
     rate_noise_sigma_m_s,
     sagnac_correction_m,
     satellite_clock_drift,
-    simulate_clock,
 )
 from lvnav.sensors.gps_constellation import GpsConstellation, GpsConstellationModel
 from lvnav.sensors.gps_receiver import GpsReceiver, earth_fixed_state
@@ -180,34 +173,6 @@ def test_ephemeris_errors_in_rtn(nav):
     assert np.std(draws, axis=0) == pytest.approx([0.5, 1.5, 1.0], rel=0.1)
 
 
-# --- clock ----------------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("osc", [TCXO, OCXO], ids=lambda o: o.name)
-def test_clock_allan_variance(osc):
-    """Reference: sigma_y^2(tau) = h0 / (2 tau) + (2 pi^2 / 3) h-2 tau (Brown and Hwang 9.3),
-    against the overlapping Allan variance (IEEE Std 952, lvnav.analysis.allan) of 400 000 s
-    of simulated bias at 1 s: within 10 % at tau = 1 s and 100 s (white FM dominates the
-    first, random-walk FM the second for the TCXO)."""
-    x = simulate_clock(osc, 1.0, 400_000, np.random.default_rng(11))
-    y = np.diff(x[:, 0]) / 1.0
-    curve = allan_deviation(y, 1.0, [1.0, 100.0])
-    assert curve.tau_s == pytest.approx([1.0, 100.0])
-    assert curve.adev**2 == pytest.approx(osc.allan_variance(curve.tau_s), rel=0.10)
-
-
-def test_clock_process_noise_is_the_integral():
-    """Reference: Q = int_0^dt Phi(s) diag(S_f, S_g) Phi(s)^T ds, integrated numerically."""
-    dt = 2.5
-    s_f, s_g = TCXO.s_f, TCXO.s_g
-    Q = np.zeros((2, 2))
-    for i in range(2):
-        for j in range(2):
-            Q[i, j] = quad(lambda s, i=i, j=j: (np.array([[1, s], [0, 1]])
-                           @ np.diag([s_f, s_g]) @ np.array([[1, 0], [s, 1]]))[i, j], 0, dt)[0]
-    assert clock_process_noise(TCXO.h0, TCXO.h_minus2, dt) == pytest.approx(Q, rel=1e-10)
-
-
 # --- signal ---------------------------------------------------------------------------------
 
 
@@ -255,11 +220,12 @@ def test_multipath_model():
         0.3 + 1.5 * math.exp(-9.0), rel=1e-12)
     assert multipath_sigma_m(-0.1, 0.0, mp) == pytest.approx(1.8)
     assert multipath_sigma_m(0.0, 600.0, mp) == pytest.approx(1.8 * math.exp(-2.0))
+    multipath = GaussMarkov(1.0, mp.correlation_time_s)
     rng = np.random.default_rng(5)
     m = np.zeros(20_000)
     m[0] = rng.standard_normal()
     for k in range(1, m.size):
-        m[k] = propagate_multipath(m[k - 1], 1.0, 30.0, rng.standard_normal())
+        m[k] = multipath.step(m[k - 1], 1.0, rng.standard_normal())
     assert np.var(m) == pytest.approx(1.0, abs=0.15)
     assert np.corrcoef(m[:-1], m[1:])[0, 1] == pytest.approx(math.exp(-1 / 30), abs=0.01)
 

@@ -21,7 +21,6 @@ from lvnav.analysis.allan import (
 )
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import (
-    GaussMarkov,
     ImuErrors,
     corrupt_increment_sequence,
     corrupt_increments,
@@ -193,28 +192,6 @@ def test_noise_is_deterministic_per_generator():
 
 
 # -- the shaping filter ---------------------------------------------------------------------
-
-def test_gauss_markov_exact_discretization():
-    """Reference: x_{k+1} = phi x_k + sqrt(1 - phi^2) sigma w, phi = exp(-dt / T); started
-    stationary, its variance is sigma^2 and its correlation at lag tau is
-    sigma^2 exp(-tau / T) (the paper's K); :meth:`sequence` equals repeated :meth:`step`."""
-    gm = GaussMarkov(sigma=2.0, time_constant_s=0.5)
-    assert gm.phi(0.5) == pytest.approx(math.exp(-1.0))
-    assert gm.step(1.0, 0.0, 7.0) == 1.0  # no time, no change
-    rng = np.random.default_rng(12)
-    w = rng.standard_normal((2**18, 1))
-    x = gm.sequence(DT, w, gm.stationary(rng, 1))[:, 0]
-    loop = [x[0]]
-    for k in range(100):
-        loop.append(gm.step(loop[-1], DT, w[k, 0]))
-    assert np.allclose(x[:101], loop, rtol=1e-12, atol=1e-12)
-    assert x.var() == pytest.approx(4.0, rel=0.10)
-    for lag in (10, 50, 100):  # tau = 0.1, 0.5, 1 s
-        k_emp = np.mean(x[:-lag] * x[lag:])
-        assert k_emp == pytest.approx(4.0 * math.exp(-lag * DT / 0.5), rel=0.10)
-    with pytest.raises(ValueError):
-        GaussMarkov(1.0, 0.0)
-
 
 def test_white_noise_only_replaces_the_markov_term_by_its_intensity():
     """Reference: the paper's simplification: int K dtau = 2 sigma^2 T, so the effective

@@ -458,24 +458,12 @@ def propagate(x, P, f_L, R_LB, r_L, dt_s: float, noise: ProcessNoise, platform: 
     return Phi.dot(x), P
 
 
-def gauss_markov_step(dt_s: float, time_s, sigma):
-    """(decay (k,), Q diagonal (k,)) of k first-order Gauss-Markov states over dt_s.
-
-    decay = exp(-dt / T), Q = sigma^2 (1 - decay^2): the exact discretization of a process of
-    stationary 1-sigma ``sigma`` and correlation time T; T = inf is a random constant (decay 1,
-    Q 0).
-    """
-    T = np.asarray(time_s, dtype=float)
-    a = np.exp(-dt_s / T)
-    return a, np.asarray(sigma, dtype=float) ** 2 * (1.0 - a * a)
-
-
 def propagate_augmented(x, P, n_core: int, decay, q_aug, f_L, R_LB, r_L, dt_s: float,
                         noise: ProcessNoise, platform: bool = False, coupling=None):
     """The time update of a state made of the core error state (the first ``n_core``: 15, or
     17 with the clock) and k augmented states: first-order Gauss-Markov states that evolve alone
-    (:func:`gauss_markov_step`: x_a = decay x_a + w, Q_a = diag(q_aug)), some of which may drive
-    the core.
+    (:func:`lvnav.models.processes.gauss_markov_step`: x_a = decay x_a + w, Q_a = diag(q_aug)),
+    some of which may drive the core.
 
     The core goes through :func:`error_dynamics` and :func:`discretize`. ``coupling`` is None or
     (j, F_ca): augmented states j .. j + m - 1 (random constants: decay 1, no noise) enter the

@@ -44,13 +44,10 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
 from lvnav.frames import geodetic_from_xyz
+from lvnav.models.processes import TCXO, clock_process_noise
 from lvnav.sensors.gps.atmosphere_delays import tropospheric_delay_m
 from lvnav.sensors.gps.constants import OMEGA_DOT_E, C
-from lvnav.sensors.gps.receiver_model import (
-    TCXO,
-    clock_process_noise,
-    ionospheric_delay_m,
-)
+from lvnav.sensors.gps.receiver_model import ionospheric_delay_m
 from lvnav.sensors.gps.visibility import dilution_of_precision, enu_axes_E
 
 N_STATES = 8

@@ -75,6 +75,7 @@ from lvnav.frames import (
     quat_multiply,
     quat_to_rotmat,
 )
+from lvnav.models.processes import gauss_markov_step
 from lvnav.navigation import ekf
 from lvnav.navigation.gps_pvt import atmospheric_corrections, atmospheric_rates
 from lvnav.navigation.onboard_model import OnboardModel
@@ -493,7 +494,7 @@ class IntegratedNavigator(LeafSystem):
                 sigma = sigma.copy()
                 b = self._fix_bias - self._n_core
                 sigma[b:b + 3] = s[self._S["fix_bias_sigma_L"]]
-            decay, q_aug = ekf.gauss_markov_step(dt, self._aug_T, sigma)
+            decay, q_aug = gauss_markov_step(dt, self._aug_T, sigma)
             coupling = None
             if self._kg is not None:  # d(phi)/dt = -R_LB dk_g f_x, f_x the step's mean
                 f_x = float(R_mid[:, 0] @ W) / dt

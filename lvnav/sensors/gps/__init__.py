@@ -50,15 +50,11 @@ from lvnav.sensors.gps.errors import (
 from lvnav.sensors.gps.gps_time import gps_week_seconds, seconds_between
 from lvnav.sensors.gps.orbit import keplerian_states, solve_kepler
 from lvnav.sensors.gps.receiver_model import (
-    OCXO,
-    TCXO,
     AntennaPattern,
-    ClockParameters,
     MultipathParameters,
     ReceiverModel,
     ReceiverParameters,
     TrackingLoops,
-    clock_process_noise,
     code_noise_sigma_m,
     ionosphere_height_factor,
     ionospheric_delay_m,
@@ -67,7 +63,6 @@ from lvnav.sensors.gps.receiver_model import (
     pseudoranges,
     rate_noise_sigma_m_s,
     satellite_clock_drift,
-    simulate_clock,
 )
 from lvnav.sensors.gps.rinex import EphemerisRecords, NavigationData, read_navigation_file
 from lvnav.sensors.gps.sp3 import PreciseOrbit, read_sp3
@@ -87,15 +82,12 @@ __all__ = [
     "HYDROSTATIC_SCALE_HEIGHT_M",
     "MU",
     "NOMINAL_SLOTS",
-    "OCXO",
     "OMEGA_DOT_E",
     "PI",
     "SECONDS_PER_WEEK",
-    "TCXO",
     "WET_SCALE_HEIGHT_M",
     "AlmanacRecords",
     "AntennaPattern",
-    "ClockParameters",
     "EphemerisErrorSigmas",
     "EphemerisRecords",
     "MultipathParameters",
@@ -110,7 +102,6 @@ __all__ = [
     "VisibilityParameters",
     "almanac_states",
     "apply_orbit_errors",
-    "clock_process_noise",
     "code_noise_sigma_m",
     "dilution_of_precision",
     "draw_satellite_errors",
@@ -139,7 +130,6 @@ __all__ = [
     "seconds_between",
     "select_channels",
     "select_ephemeris",
-    "simulate_clock",
     "solve_kepler",
     "tropospheric_delay_m",
     "tropospheric_mapping_function",

@@ -14,7 +14,8 @@ instant t (true GPS time), with tau_i the signal's flight time:
   frame that coincides with E at t, so the Earth's rotation during the flight (Sagnac) is in;
   the true satellite (broadcast plus this run's errors) at its transmit time.
 - dt_r, ddt_r: the receiver clock, a two-state (bias, drift) random process with the Allan
-  parameters h0, h-2 of its oscillator (``ClockParameters``: TCXO, OCXO), exactly discretized.
+  parameters h0, h-2 of its oscillator (``lvnav.models.processes.ClockParameters``: TCXO,
+  OCXO), exactly discretized.
 - dt_s: the true satellite clock (broadcast polynomial, relativistic term and T_GD, plus this
   run's error); its rate from ``satellite_clock_drift``.
 - I_i: the broadcast Klobuchar model (IS-GPS-200 20.3.3.5.2.5) with the navigation message's
@@ -43,6 +44,7 @@ from scipy.special import erf
 
 from lvnav import messages as msg
 from lvnav.frames import geodetic_from_xyz
+from lvnav.models.processes import TCXO, ClockParameters, GaussMarkov, propagate_clock
 from lvnav.sensors.gps.atmosphere_delays import klobuchar_delay_s, tropospheric_delay_m
 from lvnav.sensors.gps.constants import MU, OMEGA_DOT_E, C, F
 from lvnav.sensors.gps.orbit import solve_kepler
@@ -67,97 +69,6 @@ DEFAULT_ION_ALPHA = (4.657e-09, 1.490e-08, -5.960e-08, -1.192e-07)
 DEFAULT_ION_BETA = (81920.0, 81920.0, -65540.0, -524300.0)
 """Klobuchar coefficients used when the ephemeris source carries none (almanacs, the
 nominal constellation): those of brdc1820.10n (2010-07-01, near solar minimum)."""
-
-
-# --- receiver clock -------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class ClockParameters:
-    """Power-law coefficients of an oscillator's fractional-frequency noise.
-
-    S_y(f) = h0 + h-2 / f^2 (one-sided, 1/Hz). The two-state clock model (bias x in s, drift
-    y in s/s) is dx = (y + w_f) dt, dy = w_g dt, with white-noise spectral densities
-    S_f = h0 / 2 (s) and S_g = 2 pi^2 h-2 (1/s) (Brown and Hwang, "Introduction to Random
-    Signals and Applied Kalman Filtering", 4th ed., section 9.3); its Allan variance is
-    sigma_y^2(tau) = h0 / (2 tau) + (2 pi^2 / 3) h-2 tau. Flicker frequency noise (h-1) has no
-    finite-state model and is left out.
-
-    Attributes:
-        h0: white frequency noise coefficient, s.
-        h_minus2: random-walk frequency noise coefficient, 1/s.
-        name: a label.
-    """
-
-    h0: float
-    h_minus2: float
-    name: str = ""
-
-    @property
-    def s_f(self) -> float:
-        """Spectral density of the bias noise, s (h0 / 2)."""
-        return 0.5 * self.h0
-
-    @property
-    def s_g(self) -> float:
-        """Spectral density of the drift noise, 1/s (2 pi^2 h-2)."""
-        return 2.0 * math.pi**2 * self.h_minus2
-
-    def allan_variance(self, tau_s):
-        """sigma_y^2(tau) of the model, tau in s."""
-        tau = np.asarray(tau_s, dtype=float)
-        return self.h0 / (2.0 * tau) + (2.0 * math.pi**2 / 3.0) * self.h_minus2 * tau
-
-
-TCXO = ClockParameters(2.0e-19, 2.0e-20, "TCXO")
-"""Temperature-compensated crystal (Brown and Hwang, Table 9.1: h0 = 2e-19, h-2 = 2e-20)."""
-
-OCXO = ClockParameters(8.0e-20, 4.0e-23, "OCXO")
-"""Oven-controlled crystal (Brown and Hwang, Table 9.1: h0 = 8e-20, h-2 = 4e-23)."""
-
-
-def clock_transition(dt_s):
-    """State transition (2, 2) of the clock over dt: [[1, dt], [0, 1]]."""
-    return np.array([[1.0, dt_s], [0.0, 1.0]])
-
-
-def clock_process_noise(h0, h_minus2, dt_s):
-    """Exact discrete process noise (2, 2) of the two-state clock over dt, in s^2, s, 1.
-
-    Q = [[S_f dt + S_g dt^3 / 3, S_g dt^2 / 2], [S_g dt^2 / 2, S_g dt]], S_f = h0 / 2,
-    S_g = 2 pi^2 h-2 (``ClockParameters``). Multiply by c^2 for metres.
-    """
-    s_f = 0.5 * h0
-    s_g = 2.0 * math.pi**2 * h_minus2
-    return np.array([[s_f * dt_s + s_g * dt_s**3 / 3.0, 0.5 * s_g * dt_s**2],
-                     [0.5 * s_g * dt_s**2, s_g * dt_s]])
-
-
-def _clock_noise(params: ClockParameters, dt_s, z):
-    """Q^(1/2) z for two standard normals z, the Cholesky factor written out."""
-    q = clock_process_noise(params.h0, params.h_minus2, dt_s)
-    l11 = math.sqrt(q[0, 0])
-    l21 = q[1, 0] / l11 if l11 > 0.0 else 0.0
-    l22 = math.sqrt(max(q[1, 1] - l21 * l21, 0.0))
-    return l11 * z[..., 0], l21 * z[..., 0] + l22 * z[..., 1]
-
-
-def propagate_clock(x, dt_s, params: ClockParameters, z):
-    """The clock (bias s, drift s/s) after dt, exact discretization, with the two standard
-    normals z (2,). dt = 0 returns x unchanged."""
-    bias, drift = float(x[0]), float(x[1])
-    if dt_s <= 0.0:
-        return np.array([bias, drift])
-    w1, w2 = _clock_noise(params, dt_s, np.asarray(z, dtype=float))
-    return np.array([bias + drift * dt_s + w1, drift + w2])
-
-
-def simulate_clock(params: ClockParameters, dt_s, n, rng: np.random.Generator, x0=(0.0, 0.0)):
-    """n steps of the clock from x0, vectorized: (n + 1, 2) of (bias s, drift s/s)."""
-    w1, w2 = _clock_noise(params, dt_s, rng.standard_normal((n, 2)))
-    drift = np.concatenate([[x0[1]], x0[1] + np.cumsum(w2)])
-    bias = np.concatenate([[x0[0]], x0[0] + np.cumsum(drift[:-1] * dt_s + w1)])
-    return np.stack([bias, drift], axis=1)
 
 
 # --- signal: C/N0 and tracking noise -----------------------------------------------------
@@ -282,13 +193,6 @@ def multipath_sigma_m(elevation_rad, height_above_pad_m, params: MultipathParame
     fade = math.exp(-max(float(height_above_pad_m), 0.0) / params.fade_height_m)
     return (params.sigma_zenith_m
             + params.sigma_low_elevation_m * np.exp(-el / params.elevation_scale_rad)) * fade
-
-
-def propagate_multipath(m, dt_s, correlation_time_s, z):
-    """The unit-variance Gauss-Markov states after dt: phi m + sqrt(1 - phi^2) z,
-    phi = exp(-dt / tau) (exact discretization)."""
-    phi = math.exp(-dt_s / correlation_time_s)
-    return phi * np.asarray(m, dtype=float) + math.sqrt(1.0 - phi * phi) * np.asarray(z)
 
 
 # --- atmosphere above a receiver in flight ---------------------------------------------------
@@ -610,8 +514,8 @@ class ReceiverModel:
         clock = propagate_clock(x[_CLOCK], dt, P.clock, z[0:2])
         mp = x[_MULTIPATH]
         if dt > 0.0:
-            mp = propagate_multipath(mp, dt, P.multipath.correlation_time_s,
-                                     z[2:2 + MAX_PRN])
+            mp = GaussMarkov(1.0, P.multipath.correlation_time_s).step(mp, dt,
+                                                                       z[2:2 + MAX_PRN])
         z_code = z[2 + MAX_PRN:2 + 2 * MAX_PRN]
         z_rate = z[2 + 2 * MAX_PRN:2 + 3 * MAX_PRN]
 
