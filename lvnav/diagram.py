@@ -38,6 +38,7 @@ from lvnav.control.tvc import ActuatorLimits, TvcActuator
 from lvnav.control.vehicle_model import NominalVehicle
 from lvnav.earth import A_M, G0_M_S2, OMEGA_E_RAD_S, gmst_rad, utc_to_gps_week_seconds
 from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to_quat
+from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.models.processes import OCXO, TCXO
 from lvnav.navigation.alignment import (
     Alignment,
@@ -61,7 +62,6 @@ from lvnav.sensors.gps.visibility import VisibilityParameters
 from lvnav.sensors.gps_constellation import GpsConstellation
 from lvnav.sensors.gps_faults import GpsFaultInjector
 from lvnav.sensors.gps_receiver import GpsReceiver
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.sensors.platform import GyroStabilizedPlatform
 from lvnav.sensors.strapdown_imu import StrapdownImu
 from lvnav.vehicle.aerodynamics import AeroModel

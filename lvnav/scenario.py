@@ -28,8 +28,8 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from lvnav import clock
+from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.sensors.gps_faults import GpsFault
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 
 
 class ScenarioError(ValueError):

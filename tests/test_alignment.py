@@ -176,7 +176,7 @@ def test_error_budget_matches_the_alignment_of_drawn_imus():
     4 / sqrt(800) = 14 % of the truth, so 15 %). The azimuth budget is 1.5 times the
     gyro bias's closed form alone: the correlated drift and the drift under 1 g count too."""
     from lvnav.diagram import alignment_sigmas_L
-    from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
+    from lvnav.models.grades import AccelerometerGrade, GyroGrade
     from lvnav.sensors.strapdown_imu import StrapdownImu
 
     accel, gyro = AccelerometerGrade(), GyroGrade()

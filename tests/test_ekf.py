@@ -35,11 +35,11 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
+from lvnav.models.grades import DEG_PER_H_IN_RAD_S, AccelerometerGrade, GyroGrade
 from lvnav.models.processes import gauss_markov_step
 from lvnav.navigation import ekf
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import navigation_step
-from lvnav.sensors.grades import DEG_PER_H_IN_RAD_S, AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import (
     corrupt_increment_sequence,
     draw_imu_errors,

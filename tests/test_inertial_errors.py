@@ -19,7 +19,7 @@ from lvnav.analysis.allan import (
     markov_allan_variance,
     random_walk_coefficient,
 )
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
+from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import (
     ImuErrors,
     corrupt_increment_sequence,

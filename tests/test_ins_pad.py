@@ -32,10 +32,10 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
+from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.navigation.strapdown import StrapdownNavigator
 from lvnav.rng import element_rng
 from lvnav.scenario import load_scenario
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.strapdown_imu import StrapdownImu
 
 PAD_HOLD_S = 7200.0

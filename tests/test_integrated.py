@@ -37,6 +37,12 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
+from lvnav.models.grades import (
+    DEG_PER_H_IN_RAD_S,
+    AccelerometerGrade,
+    GyroGrade,
+    PlatformGrade,
+)
 from lvnav.navigation import ekf
 from lvnav.navigation.integrated import (
     FILTER_STATUS,
@@ -46,12 +52,6 @@ from lvnav.navigation.integrated_platform import IntegratedPlatformNavigator
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.platform import PlatformNavigator
 from lvnav.navigation.strapdown import StrapdownNavigator
-from lvnav.sensors.grades import (
-    DEG_PER_H_IN_RAD_S,
-    AccelerometerGrade,
-    GyroGrade,
-    PlatformGrade,
-)
 
 KOUROU = (math.radians(5.236), math.radians(-52.775), 0.0, math.radians(20.0), 1.3)
 FRAME = LaunchFrame.from_site(*KOUROU)

@@ -32,7 +32,7 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
-from lvnav.sensors.grades import PlatformGrade
+from lvnav.models.grades import PlatformGrade
 from lvnav.sensors.platform import (
     N_ERROR_NORMALS,
     PLATFORM_STATE,

@@ -35,6 +35,7 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
+from lvnav.models.grades import PlatformGrade
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.platform import (
     NAVIGATOR_STATE,
@@ -44,7 +45,6 @@ from lvnav.navigation.platform import (
     quat_from_gimbal_angles,
 )
 from lvnav.navigation.strapdown import translational_step
-from lvnav.sensors.grades import PlatformGrade
 from lvnav.sensors.platform import GyroStabilizedPlatform, drift_rate, drift_rotation
 
 H = 0.02  # s: the platform's 50 Hz

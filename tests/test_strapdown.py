@@ -39,6 +39,7 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
+from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import (
     NAVIGATOR_STATE,
@@ -49,7 +50,6 @@ from lvnav.navigation.strapdown import (
     translational_step,
     velocity_increment_L,
 )
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.strapdown_imu import StrapdownImu
 
 H = 0.01  # s: the IMU period

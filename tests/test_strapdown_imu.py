@@ -13,7 +13,7 @@ from pydrake.systems.analysis import InitializeParams, Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
 from lvnav import messages as msg
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
+from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import corrupt_increments
 from lvnav.sensors.strapdown_imu import StrapdownImu
 

@@ -92,7 +92,7 @@ from scipy.stats import chi2
 
 from lvnav.earth import GM_M3_S2, OMEGA_E_RAD_S
 from lvnav.frames import LaunchFrame, quat_from_rotation_vector, quat_multiply
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
+from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 
 SPEED_OF_LIGHT_M_S = 2.99792458e8
 """The speed of light, m/s (IS-GPS-200)."""

@@ -75,6 +75,7 @@ from lvnav.frames import (
     quat_multiply,
     quat_to_rotmat,
 )
+from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.models.processes import gauss_markov_step
 from lvnav.navigation import ekf
 from lvnav.navigation.gps_pvt import atmospheric_corrections, atmospheric_rates
@@ -85,7 +86,6 @@ from lvnav.navigation.strapdown import (
     _velocity_increment_L,
     samples_per_cycle,
 )
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 
 SCHEMES = ("uncoupled", "loose", "loose_aggressive", "tight")
 """The integration schemes of an :class:`IntegratedNavigator`."""

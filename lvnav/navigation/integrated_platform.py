@@ -28,11 +28,11 @@ from lvnav.frames import (
     quat_rotate,
     rotation_vector_from_quat,
 )
+from lvnav.models.grades import PlatformGrade
 from lvnav.navigation import ekf
 from lvnav.navigation.integrated import IntegratedNavigator
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.platform import NAVIGATOR_STATE, PlatformNavigator
-from lvnav.sensors.grades import PlatformGrade
 
 PLATFORM_FIELDS = (("gsp", NAVIGATOR_STATE.size, "mixed"),)
 """The platform mechanization's own field of the integrated navigator's state: the whole

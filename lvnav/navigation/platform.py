@@ -65,9 +65,9 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
 from lvnav.frames import quat_from_rotation_vector_xyz, quat_to_rotmat, w_IE_I
+from lvnav.models.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import _translational_step, samples_per_cycle
-from lvnav.sensors.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 
 _G0 = STANDARD_GRAVITY_M_S2
 _ZERO3 = (0.0, 0.0, 0.0)

@@ -50,8 +50,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.models.processes import GaussMarkov
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 
 N_NORMALS_PER_SAMPLE = 12
 """Standard normals one sample of :func:`corrupt_increments` draws."""

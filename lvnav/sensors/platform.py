@@ -73,7 +73,7 @@ from lvnav.frames import (
     quat_to_rotmat,
     rotmat_to_quat,
 )
-from lvnav.sensors.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
+from lvnav.models.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 
 UNBALANCE_AXIS = (2, 0, 1)
 """k(i): the axis of gyro i's kinematic moment, for i = x, y, z (deviation 3)."""

@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from lvnav import messages as msg
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
+from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import (
     ImuErrors,
     corrupt_increment_sequence,

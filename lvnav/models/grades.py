@@ -6,6 +6,9 @@ deg/sqrt(h), ppm, arcsec), each in the field name;
 :func:`lvnav.sensors.inertial_errors.draw_imu_errors` converts them to SI when it draws a run's
 errors, through the ``*_si`` properties (each documents its SI unit).
 
+Both sides read the same data-sheet types: the truth draws a run's errors from its grade, the
+onboard filter takes its noise assumptions from its own; the two instances stay separate.
+
 The terms follow the seed paper's section III, eq. (1) and (2):
 
 - ``bias_*``: the constant zero offsets mu_i1 / omega_i1 (drawn once per run, 1-sigma);
