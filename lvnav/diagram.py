@@ -38,6 +38,7 @@ from lvnav.control.tvc import ActuatorLimits, TvcActuator
 from lvnav.control.vehicle_model import NominalVehicle
 from lvnav.earth import A_M, G0_M_S2, OMEGA_E_RAD_S, gmst_rad, utc_to_gps_week_seconds
 from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to_quat
+from lvnav.models.gnss import nominal_constellation, read_almanac, read_navigation_file
 from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.models.processes import OCXO, TCXO
 from lvnav.navigation.alignment import (
@@ -55,7 +56,6 @@ from lvnav.navigation.platform import PlatformNavigator
 from lvnav.navigation.strapdown import StrapdownNavigator
 from lvnav.rng import element_rng
 from lvnav.scenario import Scenario
-from lvnav.sensors.gps import nominal_constellation, read_almanac, read_navigation_file
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas
 from lvnav.sensors.gps.receiver_model import ReceiverParameters
 from lvnav.sensors.gps.visibility import VisibilityParameters

@@ -226,11 +226,11 @@ def _mean_nees(rows: np.ndarray, t_sep: float) -> dict:
 
 def gps_visibility(result: RunResult, step_s: float = 1.0, t_max_s: float | None = None):
     """Visible and tracked satellites and the PDOP along the run's true trajectory, every
-    ``step_s`` from lift-off (``lvnav.sensors.gps.visibility.visibility_along_trajectory`` with
-    the run's constellation and receiver rules); None without GPS."""
+    ``step_s`` from lift-off (``visibility_along_trajectory`` with the run's constellation and
+    receiver rules); None without GPS."""
     from lvnav.diagram import receiver_parameters
     from lvnav.frames import R_z, quat_to_rotmat
-    from lvnav.sensors.gps.visibility import visibility_along_trajectory
+    from lvnav.sensors.gps.trajectory_visibility import visibility_along_trajectory
 
     constellation = result.built.systems.get("GpsConstellation")
     if constellation is None:

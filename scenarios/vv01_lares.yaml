@@ -249,7 +249,7 @@ autopilot:
 
 # The inertial systems of the seed paper's section III: the onboard software's settings and the
 # grades of both units (whichever "navigation" flies). Every grade value is [EST]: the class a
-# small launcher carries, not the data sheet of any one unit (lvnav/sensors/grades.py gives the
+# small launcher carries, not the data sheet of any one unit (lvnav/models/grades.py gives the
 # reasoning of each default).
 ins:
   errors_enabled: true              # false: error-free sensors, the algorithms' own error

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from test_gps_data import gnss_path
 
-from lvnav.sensors.gps import (
+from lvnav.models.gnss import (
     MU,
     OMEGA_DOT_E,
     PI,

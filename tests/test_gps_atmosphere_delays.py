@@ -4,16 +4,19 @@ References: IS-GPS-200 Figure 20-4 (the single-frequency ionospheric algorithm, 
 below step by step in semicircles, independently of the vectorized implementation) with the
 broadcast coefficients of brdc1820.10n and BRDM00DLR_S_20230730000_01D_MN.rnx; Saastamoinen
 (1972) at standard sea-level conditions (about 2.3 m hydrostatic plus about 0.1 m wet);
-the Black-Eisner mapping function of RTCA DO-229.
+the Black-Eisner mapping function of RTCA DO-229; the Chapman layer above a receiver in flight
+integrated numerically (scipy quad).
 """
 
 import math
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 from test_gps_data import gnss_path
 
-from lvnav.sensors.gps import (
+from lvnav.models.gnss import (
+    ionosphere_height_factor,
     klobuchar_delay_s,
     read_navigation_file,
     saastamoinen_zenith_delay_m,
@@ -22,6 +25,7 @@ from lvnav.sensors.gps import (
     tropospheric_mapping_function,
     water_vapour_pressure_hpa,
 )
+from lvnav.models.gnss.atmosphere_delays import ionosphere_height_factor_rate
 
 GPS_PI = 3.1415926535898
 
@@ -164,3 +168,19 @@ def test_tropospheric_delay_vanishes_with_altitude():
     np.testing.assert_allclose(
         delay[:, 0], zenith * tropospheric_mapping_function(elevation[:, 0]), rtol=1e-12
     )
+
+
+def test_ionosphere_height_factor_is_the_chapman_content():
+    """Reference: the Chapman profile exp((1 - z - e^-z) / 2) integrated numerically above h,
+    over its total; the rate against a central difference."""
+    def profile(h):
+        z = (h - 350e3) / 70e3
+        return math.exp(0.5 * (1.0 - z - math.exp(-z)))
+
+    total = quad(profile, -400e3, 4000e3, limit=200)[0]
+    for h in (0.0, 200e3, 350e3, 500e3, 1000e3):
+        above = quad(profile, h, 4000e3, limit=200)[0]
+        assert ionosphere_height_factor(h) == pytest.approx(above / total, abs=1e-6)
+    h, hdot = 420e3, 3000.0
+    fd = (ionosphere_height_factor(h + 1.0) - ionosphere_height_factor(h - 1.0)) / 2.0 * hdot
+    assert ionosphere_height_factor_rate(h, hdot) == pytest.approx(fd, rel=1e-6)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from test_gps_data import gnss_path
 
-from lvnav.sensors.gps import read_rinex_clock
+from lvnav.models.gnss import read_rinex_clock
 
 
 def test_rinex_clock_300():

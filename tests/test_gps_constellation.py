@@ -8,7 +8,7 @@ circular orbits, 55 deg, 26 559.7 km), and the closed forms of a circular orbit.
 import numpy as np
 import pytest
 
-from lvnav.sensors.gps import (
+from lvnav.models.gnss import (
     MU,
     NOMINAL_SLOTS,
     OMEGA_DOT_E,

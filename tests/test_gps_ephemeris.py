@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from test_gps_data import gnss_path
 
-from lvnav.sensors.gps import (
+from lvnav.models.gnss import (
     C,
     read_navigation_file,
     read_rinex_clock,

@@ -23,6 +23,7 @@ from test_gps_data import gnss_path
 
 from lvnav import messages as msg
 from lvnav.frames import R_EN_enu, geodetic_to_ecef
+from lvnav.models.gnss import dilution_of_precision, read_navigation_file
 from lvnav.navigation.gps_pvt import (
     SIS_SIGMA_M,
     GpsNavigator,
@@ -31,10 +32,8 @@ from lvnav.navigation.gps_pvt import (
     least_squares_pvt,
     state_of,
 )
-from lvnav.sensors.gps import read_navigation_file
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas
 from lvnav.sensors.gps.receiver_model import ReceiverModel, ReceiverParameters
-from lvnav.sensors.gps.visibility import dilution_of_precision
 from lvnav.sensors.gps_constellation import GpsConstellationModel
 
 KOUROU = (math.radians(5.236), math.radians(-52.775), 20.0)

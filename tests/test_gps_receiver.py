@@ -5,8 +5,8 @@ References: IS-GPS-200 (the broadcast user algorithm of ``satellite_states``, va
 against IGS products in test_gps_ephemeris.py; the Earth-rotation correction 20.3.3.4.3.4),
 closed forms of the light-time equation (a satellite at rest in inertial space; one moving
 uniformly, a quadratic), the DLL and FLL thermal-noise formulas of Kaplan and
-Hegarty ("Understanding GPS", 2nd ed., eq. 5.74 and 5.76) evaluated by hand, the Chapman
-layer integrated numerically (scipy quad), and the real data files of tests/data/gnss
+Hegarty ("Understanding GPS", 2nd ed., eq. 5.74 and 5.76) evaluated by hand, and the real
+data files of tests/data/gnss
 (brdc1820.10n, yuma377.txt; README).
 """
 
@@ -17,22 +17,22 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from scipy.integrate import quad
 from test_gps_data import gnss_path
 
 from lvnav import messages as msg
 from lvnav.frames import LaunchFrame, R_EN_enu, geodetic_to_ecef, rotmat_to_quat, w_IE_I
-from lvnav.models.processes import GaussMarkov
-from lvnav.navigation.gps_pvt import GpsNavigator
-from lvnav.rng import element_rng
-from lvnav.sensors.gps import (
+from lvnav.models.gnss import (
     OMEGA_DOT_E,
     C,
     almanac_states,
     read_almanac,
     read_navigation_file,
+    satellite_clock_drift,
     satellite_states,
 )
+from lvnav.models.processes import GaussMarkov
+from lvnav.navigation.gps_pvt import GpsNavigator
+from lvnav.rng import element_rng
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas, rtn_axes_E
 from lvnav.sensors.gps.receiver_model import (
     AntennaPattern,
@@ -41,13 +41,10 @@ from lvnav.sensors.gps.receiver_model import (
     ReceiverParameters,
     TrackingLoops,
     code_noise_sigma_m,
-    ionosphere_height_factor,
-    ionosphere_height_factor_rate,
     light_time_geometry,
     multipath_sigma_m,
     rate_noise_sigma_m_s,
     sagnac_correction_m,
-    satellite_clock_drift,
 )
 from lvnav.sensors.gps_constellation import GpsConstellation, GpsConstellationModel
 from lvnav.sensors.gps_receiver import GpsReceiver, earth_fixed_state
@@ -119,7 +116,7 @@ def test_nominal_constellation_source():
     """Reference: the SPS Performance Standard's nominal constellation (nominal_constellation):
     24 healthy circular orbits of radius 26 559.7 km, no clock; a pad receiver tracks several
     and, with no Klobuchar coefficients in the source, the receiver's defaults are used."""
-    from lvnav.sensors.gps import nominal_constellation
+    from lvnav.models.gnss import nominal_constellation
 
     m = GpsConstellationModel(nominal_constellation(1590, 388800.0), *EPOCH)
     s = m.satellites_at(30.0)
@@ -194,22 +191,6 @@ def test_antenna_pattern():
     a = AntennaPattern()
     assert a.cn0_dbhz(np.array([math.pi / 2, 0.0, -math.pi / 2])) == pytest.approx(
         [47.0, 37.0, 22.0])
-
-
-def test_ionosphere_height_factor_is_the_chapman_content():
-    """Reference: the Chapman profile exp((1 - z - e^-z) / 2) integrated numerically above h,
-    over its total; the rate against a central difference."""
-    def profile(h):
-        z = (h - 350e3) / 70e3
-        return math.exp(0.5 * (1.0 - z - math.exp(-z)))
-
-    total = quad(profile, -400e3, 4000e3, limit=200)[0]
-    for h in (0.0, 200e3, 350e3, 500e3, 1000e3):
-        above = quad(profile, h, 4000e3, limit=200)[0]
-        assert ionosphere_height_factor(h) == pytest.approx(above / total, abs=1e-6)
-    h, hdot = 420e3, 3000.0
-    fd = (ionosphere_height_factor(h + 1.0) - ionosphere_height_factor(h - 1.0)) / 2.0 * hdot
-    assert ionosphere_height_factor_rate(h, hdot) == pytest.approx(fd, rel=1e-6)
 
 
 def test_multipath_model():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from test_gps_data import gnss_path
 
-from lvnav.sensors.gps import read_sp3
+from lvnav.models.gnss import read_sp3
 
 
 def test_sp3c_igs_final():

@@ -1,8 +1,7 @@
 """GPS visibility along a launch trajectory: Earth clearance, elevation, antenna mask, channels.
 
 References: closed-form geometry (a line tangent to a circle at a known distance, the local
-ENU axes of a geodetic point, a rotation of the body about a known axis), the unit-weight DOPs
-of the zenith-plus-three-satellite geometry derived in closed form in the test, and an
+ENU axes of a geodetic point, a rotation of the body about a known axis), and an
 independent line-of-sight check: points sampled along each receiver-satellite segment, their
 heights computed with ``lvnav.frames.ecef_to_geodetic`` (Bowring), never with the tested
 scaled-sphere closest approach. Satellites: brdc1820.10n (tests/data/gnss/README.md,
@@ -23,18 +22,17 @@ from lvnav.frames import (
     quat_from_axis_angle,
     quat_to_rotmat,
 )
-from lvnav.sensors.gps import read_navigation_file
+from lvnav.models.gnss import read_navigation_file
 from lvnav.sensors.gps.receiver_model import AntennaPattern, ReceiverModel, ReceiverParameters
+from lvnav.sensors.gps.trajectory_visibility import visibility_along_trajectory
 from lvnav.sensors.gps.visibility import (
     VisibilityParameters,
     antenna_elevation,
-    dilution_of_precision,
     earth_clearance,
     elevation_azimuth,
     select_channels,
     track,
     visibility,
-    visibility_along_trajectory,
 )
 from lvnav.sensors.gps_constellation import GpsConstellationModel
 
@@ -210,25 +208,6 @@ def test_cn0_selection_rule(constellation):
     cn0 = pattern.cn0_dbhz(vis.antenna_elevation_rad)
     tr = track(vis, sats.healthy, cn0, params)
     assert np.all(cn0[tr] >= 45.0) and tr.sum() < vis.visible.sum()
-
-
-def test_dops_closed_form():
-    """Reference: closed form derived for one satellite at the zenith and three at elevation e
-    spaced 120 deg in azimuth: HDOP^2 = 4 / (3 cos^2 e), VDOP^2 = 4 / (3 (1 - sin e)^2),
-    TDOP^2 = (1 + 3 sin^2 e) / (3 (1 - sin e)^2)."""
-    lat, lon = 0.4, -1.1
-    R_EN = R_EN_enu(lat, lon)
-    e = math.radians(20.0)
-    u_N = [[0.0, 0.0, 1.0]] + [[math.cos(e) * math.sin(a), math.cos(e) * math.cos(a),
-                                 math.sin(e)] for a in np.deg2rad([10.0, 130.0, 250.0])]
-    g, p, h, v, t = dilution_of_precision(np.array(u_N) @ R_EN.T, lat, lon)
-    s = math.sin(e)
-    assert h == pytest.approx(math.sqrt(4.0 / (3.0 * math.cos(e) ** 2)), rel=1e-12)
-    assert v == pytest.approx(math.sqrt(4.0 / (3.0 * (1.0 - s) ** 2)), rel=1e-12)
-    assert t == pytest.approx(math.sqrt((1 + 3 * s * s) / (3.0 * (1.0 - s) ** 2)), rel=1e-12)
-    assert p == pytest.approx(math.hypot(h, v), rel=1e-12)
-    assert g == pytest.approx(math.hypot(p, t), rel=1e-12)
-    assert all(math.isnan(x) for x in dilution_of_precision(np.array(u_N[:3]), lat, lon))
 
 
 # --- along a trajectory -----------------------------------------------------------------------

@@ -27,9 +27,10 @@ for one epoch. The Kalman filter sees the same errors epoch after epoch, and car
 consider states (:class:`GpsPvtFilter`). The DOPs are the unit-weight ones of the geometry used,
 position in the local ENU frame.
 
-Imports: only the GPS user algorithms of :mod:`lvnav.sensors.gps` (IS-GPS-200 constants, the
-Klobuchar and Saastamoinen models, the Chapman height factor, the DOP of a geometry and the
-clock's process noise), never a sensor system (DESIGN section 4).
+Imports: only the GPS user algorithms of :mod:`lvnav.models.gnss` (IS-GPS-200 constants, the
+Klobuchar and Saastamoinen models, the Chapman height factor, the DOP of a geometry) and the
+clock's process noise of :mod:`lvnav.models.processes`, never a sensor model (DESIGN section
+4).
 """
 
 from __future__ import annotations
@@ -44,11 +45,10 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
 from lvnav.frames import geodetic_from_xyz
+from lvnav.models.gnss.atmosphere_delays import ionospheric_delay_m, tropospheric_delay_m
+from lvnav.models.gnss.constants import OMEGA_DOT_E, C
+from lvnav.models.gnss.geometry import dilution_of_precision, enu_axes_E
 from lvnav.models.processes import TCXO, clock_process_noise
-from lvnav.sensors.gps.atmosphere_delays import tropospheric_delay_m
-from lvnav.sensors.gps.constants import OMEGA_DOT_E, C
-from lvnav.sensors.gps.receiver_model import ionospheric_delay_m
-from lvnav.sensors.gps.visibility import dilution_of_precision, enu_axes_E
 
 N_STATES = 8
 """x = (p_E (3) m, v_E (3) m/s, c * clock bias m, c * clock drift m/s)."""

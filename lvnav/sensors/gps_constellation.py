@@ -14,8 +14,12 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from lvnav import messages as msg
-from lvnav.sensors.gps.almanac import AlmanacRecords, resolve_almanac_week
-from lvnav.sensors.gps.constants import SECONDS_PER_WEEK
+from lvnav.models.gnss.almanac import AlmanacRecords, resolve_almanac_week
+from lvnav.models.gnss.constants import SECONDS_PER_WEEK
+from lvnav.models.gnss.ephemeris import satellite_clock_drift
+from lvnav.models.gnss.gps_time import seconds_between
+from lvnav.models.gnss.orbit import keplerian_states
+from lvnav.models.gnss.rinex import EphemerisRecords, NavigationData
 from lvnav.sensors.gps.errors import (
     EphemerisErrorSigmas,
     SatelliteErrors,
@@ -23,10 +27,6 @@ from lvnav.sensors.gps.errors import (
     draw_satellite_errors,
     no_satellite_errors,
 )
-from lvnav.sensors.gps.gps_time import seconds_between
-from lvnav.sensors.gps.orbit import keplerian_states
-from lvnav.sensors.gps.receiver_model import satellite_clock_drift
-from lvnav.sensors.gps.rinex import EphemerisRecords, NavigationData
 
 _KEPLER_FIELDS = ("sqrt_a", "e", "m0", "omega", "i0", "omega0", "omega_dot", "af0", "af1",
                   "af2", "delta_n", "idot", "cuc", "cus", "crc", "crs", "cic", "cis")
@@ -75,12 +75,12 @@ class GpsConstellationModel:
     Record in force: at each instant, for each satellite, the record of that PRN whose toe is
     nearest (full weeks; on a tie the earlier) says whether the satellite is healthy, and the
     nearest *healthy* record gives the broadcast orbit and clock (as
-    :func:`lvnav.sensors.gps.ephemeris.select_ephemeris` chooses it); a satellite whose nearest
+    :func:`lvnav.models.gnss.ephemeris.select_ephemeris` chooses it); a satellite whose nearest
     healthy record is more than ``max_age_s`` from the instant is flagged unhealthy. The
     selection is made once per call of :meth:`satellites_at` (the reception instant) and kept
     for the message's ``evaluate`` (the transmit instants, tens of milliseconds earlier). The
-    orbit algorithm is IS-GPS-200 Table 20-IV (:func:`lvnav.sensors.gps.orbit.keplerian_states`),
-    the clock rate :func:`lvnav.sensors.gps.receiver_model.satellite_clock_drift`.
+    orbit algorithm is IS-GPS-200 Table 20-IV (:func:`lvnav.models.gnss.orbit.keplerian_states`),
+    the clock rate :func:`lvnav.models.gnss.ephemeris.satellite_clock_drift`.
 
     Satellites: the PRNs that have at least one healthy record, less ``exclude_prns``.
 
@@ -247,7 +247,7 @@ class GpsConstellation(LeafSystem):
     milliseconds before its epoch and different for each satellite. Rather than a port per
     instant, the message carries the records in force at t and a callable that evaluates them
     at t + dt (:meth:`lvnav.messages.GpsSatellites.at_offsets`); the model object is also
-    available as :attr:`model` (for :func:`lvnav.sensors.gps.visibility.
+    available as :attr:`model` (for :func:`lvnav.sensors.gps.trajectory_visibility.
     visibility_along_trajectory` and analysis). The port still carries the dependency, so the
     diagram shows the constellation feeding the receiver, and the value is only computed at
     the receiver's epochs (DESIGN section 11).

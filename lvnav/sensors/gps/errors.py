@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvnav.sensors.gps.constants import OMEGA_DOT_E, C
+from lvnav.models.gnss.constants import OMEGA_DOT_E, C
 
 
 @dataclass(frozen=True)

@@ -40,15 +40,19 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from scipy.special import erf
 
 from lvnav import messages as msg
-from lvnav.frames import geodetic_from_xyz
+from lvnav.frames import geodetic_from_xyz, rotate_z
+from lvnav.models.gnss.atmosphere_delays import (
+    ionosphere_height_factor,
+    ionosphere_height_factor_rate,
+    klobuchar_delay_s,
+    tropospheric_delay_m,
+)
+from lvnav.models.gnss.constants import OMEGA_DOT_E, C
+from lvnav.models.gnss.geometry import enu_axes_E
 from lvnav.models.processes import TCXO, ClockParameters, GaussMarkov, propagate_clock
-from lvnav.sensors.gps.atmosphere_delays import klobuchar_delay_s, tropospheric_delay_m
-from lvnav.sensors.gps.constants import MU, OMEGA_DOT_E, C, F
-from lvnav.sensors.gps.orbit import solve_kepler
-from lvnav.sensors.gps.visibility import VisibilityParameters, enu_axes_E, track, visibility
+from lvnav.sensors.gps.visibility import VisibilityParameters, track, visibility
 
 L1_HZ = 1575.42e6
 """[Hz] GPS L1 carrier frequency."""
@@ -195,73 +199,6 @@ def multipath_sigma_m(elevation_rad, height_above_pad_m, params: MultipathParame
             + params.sigma_low_elevation_m * np.exp(-el / params.elevation_scale_rad)) * fade
 
 
-# --- atmosphere above a receiver in flight ---------------------------------------------------
-
-IONOSPHERE_PEAK_HEIGHT_M = 350.0e3
-"""[m] height of the electron-density peak of the Chapman layer (the Klobuchar shell)."""
-
-IONOSPHERE_SCALE_HEIGHT_M = 70.0e3
-"""[m] scale height of the Chapman layer."""
-
-
-def ionosphere_height_factor(height_m, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
-                             scale_m=IONOSPHERE_SCALE_HEIGHT_M):
-    """Fraction of the vertical electron content above a height: a Chapman layer.
-
-    With N(z) = N_m exp((1 - z - e^-z) / 2), z = (h - h_m) / H, the content above h is, in
-    closed form, erf(e^(-z/2) / sqrt 2) of the total: 1.000 up to 150 km, 0.68 at the peak
-    (350 km), 0.27 at 500 km, 0.065 at 700 km, 0.008 at 1000 km, 3e-4 at 1450 km. The
-    Klobuchar delay (a ground
-    receiver's) is scaled by it for a receiver high in or above the ionosphere. Limitations:
-    one layer, no plasmasphere (a few TECU above 1000 km in reality), the same factor for
-    every line of sight (the obliquity is the ground receiver's).
-    """
-    z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
-    return erf(np.exp(-0.5 * z) / math.sqrt(2.0))
-
-
-def ionosphere_height_factor_rate(height_m, height_rate_m_s, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
-                                  scale_m=IONOSPHERE_SCALE_HEIGHT_M):
-    """d/dt of ``ionosphere_height_factor`` for a height changing at height_rate, 1/s."""
-    z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
-    w = np.exp(-0.5 * z)
-    return -math.sqrt(2.0 / math.pi) * np.exp(-0.5 * w * w) * w / (2.0 * scale_m) \
-        * height_rate_m_s
-
-
-def ionospheric_delay_m(ion_alpha, ion_beta, lat_rad, lon_rad, height_m, elevation_rad,
-                        azimuth_rad, gps_seconds):
-    """L1 code delay, m: c Klobuchar(lat, lon, E, A, t) times ``ionosphere_height_factor``."""
-    return (C * klobuchar_delay_s(ion_alpha, ion_beta, lat_rad, lon_rad, elevation_rad,
-                                  azimuth_rad, gps_seconds)
-            * ionosphere_height_factor(height_m))
-
-
-# --- satellite clock rate --------------------------------------------------------------------
-
-
-def satellite_clock_drift(*, sqrt_a, e, m0, delta_n, tk, tc, af1, af2,
-                          include_relativity=True):
-    """Rate of the IS-GPS-200 satellite clock offset, s/s, from the ephemeris records.
-
-    d/dt [af0 + af1 tc + af2 tc^2 + F e sqrt(A) sin E] = af1 + 2 af2 tc
-    + F e sqrt(A) cos E dE/dt, dE/dt = n / (1 - e cos E), n = sqrt(mu / A^3) + delta_n
-    (``lvnav.sensors.gps.ephemeris.satellite_states`` gives the offset, not its rate). The
-    relativistic part is at most 1e-13 s/s.
-
-    Args (broadcast together): the records' sqrt_a [m^1/2], e, m0 [rad], delta_n [rad/s], af1
-    [s/s], af2 [s/s^2]; tk, tc: time from toe and from toc [s].
-    """
-    A = np.asarray(sqrt_a, dtype=float) ** 2
-    n = np.sqrt(MU / A**3) + delta_n
-    drift = af1 + 2.0 * af2 * np.asarray(tc, dtype=float)
-    if include_relativity:
-        E = solve_kepler(m0 + n * tk, e)
-        cos_E = np.cos(E)
-        drift = drift + F * e * np.sqrt(A) * cos_E * n / (1.0 - e * cos_E)
-    return np.asarray(drift, dtype=float)
-
-
 # --- geometry: light time and the Earth's rotation -------------------------------------------
 
 
@@ -281,17 +218,6 @@ class LightTime(NamedTuple):
     range_rate_m_s: np.ndarray
     u_E: np.ndarray
     states: tuple
-
-
-def rotate_earth(p_E, angle_rad):
-    """Coordinates in E(t + tau) of vectors given in E(t), the Earth having turned by
-    angle = omega_e tau: the passive R_z(angle) of each row (angle (n,) or scalar)."""
-    p = np.atleast_2d(np.asarray(p_E, dtype=float))
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
-    out = p.copy()
-    out[:, 0] = c * p[:, 0] + s * p[:, 1]
-    out[:, 1] = -s * p[:, 0] + c * p[:, 1]
-    return out
 
 
 def light_time_geometry(p_rx_E, v_rx_E, states_at, tau0_s, tolerance_s=1e-12,
@@ -319,7 +245,7 @@ def light_time_geometry(p_rx_E, v_rx_E, states_at, tau0_s, tolerance_s=1e-12,
     tau = np.asarray(tau0_s, dtype=float).copy()
     for _ in range(max_iterations):
         states = states_at(-tau)
-        p_tx = rotate_earth(states[0], OMEGA_DOT_E * tau)
+        p_tx = rotate_z(OMEGA_DOT_E * tau, states[0])
         d = p_tx - p_rx
         rng = np.sqrt(np.einsum("ij,ij->i", d, d))
         tau_new = rng / C
@@ -331,8 +257,8 @@ def light_time_geometry(p_rx_E, v_rx_E, states_at, tau0_s, tolerance_s=1e-12,
     u = d / rng[:, None]
     p_s, v_s = np.atleast_2d(states[0]), np.atleast_2d(states[1])
     w = OMEGA_DOT_E
-    V_s = rotate_earth(v_s + np.stack([-w * p_s[:, 1], w * p_s[:, 0], np.zeros(len(p_s))],
-                                      axis=1), w * tau_used)
+    V_s = rotate_z(w * tau_used, v_s + np.stack([-w * p_s[:, 1], w * p_s[:, 0],
+                                                 np.zeros(len(p_s))], axis=1))
     V_r = v_rx + np.array([-w * p_rx[1], w * p_rx[0], 0.0])
     uVs = np.einsum("ij,ij->i", u, V_s)
     rate = (uVs - u @ V_r) / (1.0 + uVs / C)

@@ -29,7 +29,8 @@ from typing import NamedTuple
 import numpy as np
 
 from lvnav.earth import A_M, B_M
-from lvnav.frames import ecef_to_geodetic, geodetic_from_xyz, quat_to_rotmat
+from lvnav.frames import geodetic_from_xyz
+from lvnav.models.gnss.geometry import enu_axes_E
 
 
 @dataclass(frozen=True)
@@ -124,14 +125,6 @@ def earth_clearance(p_rx_E, p_sat_E, grazing_height_m=0.0):
     dist = np.sqrt(np.einsum("ij,ij->i", closest, closest))
     clear = (t <= 0.0) | (dist >= big)
     return clear, dist - big + grazing_height_m
-
-
-def enu_axes_E(lat_rad, lon_rad):
-    """(east, north, up) unit vectors in E, each (3,), at geodetic lat, lon (rad)."""
-    sl, cl = np.sin(lat_rad), np.cos(lat_rad)
-    so, co = np.sin(lon_rad), np.cos(lon_rad)
-    return (np.array([-so, co, 0.0]), np.array([-sl * co, -sl * so, cl]),
-            np.array([cl * co, cl * so, sl]))
 
 
 def elevation_azimuth(p_rx_E, p_sat_E):
@@ -268,130 +261,3 @@ def track(vis: Visibility, healthy, cn0_dbhz, params: VisibilityParameters, keep
     candidates = vis.visible & np.asarray(healthy, dtype=bool) & (cn0 >= params.min_cn0_dbhz)
     priority = vis.antenna_elevation_rad if params.selection == "antenna_elevation" else cn0
     return select_channels(candidates, priority, params.n_channels, keep)
-
-
-def dilution_of_precision(u_E, lat_rad, lon_rad):
-    """Unit-weight DOPs of a geometry: (GDOP, PDOP, HDOP, VDOP, TDOP).
-
-    G has rows (-u^T, 1) (position in m and clock bias in m); Q = (G^T G)^-1, its position
-    block rotated to the local ENU frame at (lat, lon). All nan below four satellites or for a
-    singular geometry.
-
-    Args:
-        u_E: (n, 3) unit lines of sight receiver -> satellite, in E.
-        lat_rad, lon_rad: geodetic latitude and longitude of the receiver, rad.
-    """
-    u = _rows(u_E)
-    nan = (float("nan"),) * 5
-    if u.shape[0] < 4:
-        return nan
-    G = np.hstack([-u, np.ones((u.shape[0], 1))])
-    try:
-        Q = np.linalg.inv(G.T @ G)
-    except np.linalg.LinAlgError:
-        return nan
-    east, north, up = enu_axes_E(lat_rad, lon_rad)
-    R_NE = np.vstack([east, north, up])
-    Q_enu = R_NE @ Q[:3, :3] @ R_NE.T
-    e, n, v, t = Q_enu[0, 0], Q_enu[1, 1], Q_enu[2, 2], Q[3, 3]
-    if min(e, n, v, t) <= 0.0:
-        return nan
-    return (float(np.sqrt(e + n + v + t)), float(np.sqrt(e + n + v)), float(np.sqrt(e + n)),
-            float(np.sqrt(v)), float(np.sqrt(t)))
-
-
-class TrajectoryVisibility(NamedTuple):
-    """Satellite visibility along a trajectory (the VV01 visibility figure).
-
-    Attributes:
-        t_s: (m,) times from lift-off, s.
-        prn: (n,) the constellation's PRNs (columns of the masks).
-        n_visible: (m,) visible and healthy satellites (geometry and masks, before C/N0 and
-            channels).
-        n_tracked: (m,) tracked satellites.
-        pdop: (m,) unit-weight PDOP of the tracked satellites (nan below four).
-        visible: (m, n) bool.
-        tracked: (m, n) bool.
-        height_m: (m,) the receiver's height above the ellipsoid, m.
-    """
-
-    t_s: np.ndarray
-    prn: np.ndarray
-    n_visible: np.ndarray
-    n_tracked: np.ndarray
-    pdop: np.ndarray
-    visible: np.ndarray
-    tracked: np.ndarray
-    height_m: np.ndarray
-
-
-def _rotations(attitude, m):
-    a = np.asarray(attitude, dtype=float)
-    if a.shape == (m, 4):
-        return quat_to_rotmat(a / np.linalg.norm(a, axis=1, keepdims=True))
-    if a.shape == (m, 3, 3):
-        return a
-    raise ValueError(f"attitude must be (m, 4) quaternions q_EB or (m, 3, 3) R_EB, "
-                     f"got shape {a.shape}")
-
-
-def visibility_along_trajectory(t_s, p_E, attitude_EB, satellites_at, params=None,
-                                cn0_model=None):
-    """Counts of visible and tracked satellites, and the PDOP, along a trajectory.
-
-    The receiver's rules, epoch after epoch (the tracked set carries over from one time to
-    the next, as in the receiver): ``visibility``, then ``track`` with the C/N0 of
-    ``cn0_model``.
-
-    Args:
-        t_s: (m,) times from lift-off, s, increasing.
-        p_E: (m, 3) antenna positions in E, m.
-        attitude_EB: (m, 4) quaternions q_EB (scalar first, B to E) or (m, 3, 3) R_EB.
-        satellites_at: callable t_s -> ``lvnav.messages.GpsSatellites`` (for instance
-            ``GpsConstellationModel.satellites_at``); the true positions are used.
-        params: ``VisibilityParameters`` (default ones if None), or a
-            ``lvnav.sensors.gps.receiver_model.ReceiverParameters``, whose visibility rules
-            and antenna pattern are then used.
-        cn0_model: callable antenna_elevation_rad (n,) -> C/N0 dB-Hz (n,); default the antenna
-            pattern of ``params`` if it is a ``ReceiverParameters``, else the default
-            ``AntennaPattern``.
-
-    Returns:
-        ``TrajectoryVisibility``.
-    """
-    from lvnav.sensors.gps.receiver_model import AntennaPattern, ReceiverParameters
-
-    if params is None:
-        params = VisibilityParameters()
-    if isinstance(params, ReceiverParameters):
-        pattern = params.antenna
-        params = params.visibility
-    else:
-        pattern = AntennaPattern()
-    if cn0_model is None:
-        cn0_model = pattern.cn0_dbhz
-    t = np.asarray(t_s, dtype=float).reshape(-1)
-    m = t.size
-    p = np.asarray(p_E, dtype=float).reshape(m, 3)
-    R = _rotations(attitude_EB, m)
-    first = satellites_at(float(t[0]))
-    n = len(first)
-    visible = np.zeros((m, n), dtype=bool)
-    tracked = np.zeros((m, n), dtype=bool)
-    pdop = np.full(m, np.nan)
-    height = np.empty(m)
-    keep = None
-    for k in range(m):
-        sats = first if k == 0 else satellites_at(float(t[k]))
-        vis = visibility(p[k], R[k], sats.p_true_E, params)
-        cn0 = cn0_model(vis.antenna_elevation_rad)
-        tr = track(vis, sats.healthy, cn0, params, keep)
-        keep = tr
-        visible[k] = vis.visible & sats.healthy
-        tracked[k] = tr
-        height[k] = vis.height_m
-        if tr.sum() >= 4:
-            lat, lon, _ = ecef_to_geodetic(p[k])
-            pdop[k] = dilution_of_precision(vis.u_E[tr], lat, lon)[1]
-    return TrajectoryVisibility(t, np.array(first.prn), visible.sum(axis=1),
-                                tracked.sum(axis=1), pdop, visible, tracked, height)

@@ -1,5 +1,10 @@
 """Propagation delays of GPS signals: Klobuchar ionosphere, Saastamoinen troposphere.
 
+The broadcast models a receiver carries, for the truth (times this run's model errors) and the
+onboard filters alike. The Klobuchar delay is a ground receiver's; ``ionospheric_delay_m``
+scales it with the part of the ionosphere above a receiver in flight
+(``ionosphere_height_factor``, a Chapman layer).
+
 Angles in radians at the interface (the Klobuchar model converts to semicircles internally, as
 IS-GPS-200 specifies it), delays in seconds (ionosphere, L1) or metres (troposphere). Latitude
 and longitude are geodetic (WGS 84); elevation and azimuth are those of the satellite seen
@@ -7,9 +12,12 @@ from the receiver, azimuth from north towards east. Every function broadcasts ov
 arrays.
 """
 
-import numpy as np
+import math
 
-from lvnav.sensors.gps.constants import PI, SECONDS_PER_DAY
+import numpy as np
+from scipy.special import erf
+
+from lvnav.models.gnss.constants import PI, SECONDS_PER_DAY, C
 
 HYDROSTATIC_SCALE_HEIGHT_M = 8.0e3
 """[m] scale height of the hydrostatic (dry) delay above the receiver, exp(-h / 8 km): the
@@ -75,6 +83,45 @@ def klobuchar_delay_s(
     x = 2.0 * PI * (t - _KLOBUCHAR_PEAK_LOCAL_TIME_S) / period
     day = amplitude * (1.0 - x**2 / 2.0 + x**4 / 24.0)
     return obliquity * (_KLOBUCHAR_NIGHT_DELAY_S + np.where(np.abs(x) < 1.57, day, 0.0))
+
+
+IONOSPHERE_PEAK_HEIGHT_M = 350.0e3
+"""[m] height of the electron-density peak of the Chapman layer (the Klobuchar shell)."""
+
+IONOSPHERE_SCALE_HEIGHT_M = 70.0e3
+"""[m] scale height of the Chapman layer."""
+
+
+def ionosphere_height_factor(height_m, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
+                             scale_m=IONOSPHERE_SCALE_HEIGHT_M):
+    """Fraction of the vertical electron content above a height: a Chapman layer.
+
+    With N(z) = N_m exp((1 - z - e^-z) / 2), z = (h - h_m) / H, the content above h is, in
+    closed form, erf(e^(-z/2) / sqrt 2) of the total: 1.000 up to 150 km, 0.68 at the peak
+    (350 km), 0.27 at 500 km, 0.065 at 700 km, 0.008 at 1000 km, 3e-4 at 1450 km. The
+    Klobuchar delay (a ground receiver's) is scaled by it for a receiver high in or above the
+    ionosphere. Limitations: one layer, no plasmasphere (a few TECU above 1000 km in reality),
+    the same factor for every line of sight (the obliquity is the ground receiver's).
+    """
+    z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
+    return erf(np.exp(-0.5 * z) / math.sqrt(2.0))
+
+
+def ionosphere_height_factor_rate(height_m, height_rate_m_s, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
+                                  scale_m=IONOSPHERE_SCALE_HEIGHT_M):
+    """d/dt of ``ionosphere_height_factor`` for a height changing at height_rate, 1/s."""
+    z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
+    w = np.exp(-0.5 * z)
+    return -math.sqrt(2.0 / math.pi) * np.exp(-0.5 * w * w) * w / (2.0 * scale_m) \
+        * height_rate_m_s
+
+
+def ionospheric_delay_m(ion_alpha, ion_beta, lat_rad, lon_rad, height_m, elevation_rad,
+                        azimuth_rad, gps_seconds):
+    """L1 code delay, m: c Klobuchar(lat, lon, E, A, t) times ``ionosphere_height_factor``."""
+    return (C * klobuchar_delay_s(ion_alpha, ion_beta, lat_rad, lon_rad, elevation_rad,
+                                  azimuth_rad, gps_seconds)
+            * ionosphere_height_factor(height_m))
 
 
 def water_vapour_pressure_hpa(temperature_k, relative_humidity):

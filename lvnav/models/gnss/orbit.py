@@ -10,7 +10,7 @@ gives.
 
 import numpy as np
 
-from lvnav.sensors.gps.constants import MU, OMEGA_DOT_E, F
+from lvnav.models.gnss.constants import MU, OMEGA_DOT_E, F
 
 KEPLER_TOLERANCE_RAD = 1e-12
 """[rad] Kepler's equation is iterated until the eccentric-anomaly update is below this."""

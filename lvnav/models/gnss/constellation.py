@@ -17,8 +17,8 @@ where the real satellites were at that date.
 
 import numpy as np
 
-from lvnav.sensors.gps.almanac import AlmanacRecords
-from lvnav.sensors.gps.constants import OMEGA_DOT_E
+from lvnav.models.gnss.almanac import AlmanacRecords
+from lvnav.models.gnss.constants import OMEGA_DOT_E
 
 NOMINAL_SLOTS = tuple(f"{plane}{k}" for plane in "ABCDEF" for k in range(1, 5))
 """Slot names in PRN order: PRN 1 is slot A1, PRN 2 is A2, ..., PRN 24 is F4."""

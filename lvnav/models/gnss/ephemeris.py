@@ -4,14 +4,16 @@ The records come from ``read_navigation_file``. For each requested instant the r
 the healthy one (``health == 0``) of that PRN whose toe is nearest the instant, the distance
 being taken with full weeks (so records of the previous or next week are found across a week
 crossover). The algorithm is that of IS-GPS-200 Table 20-IV, the velocity the analytic time
-derivative of its equations (``orbit.keplerian_states``).
+derivative of its equations (``orbit.keplerian_states``); the clock's rate is
+``satellite_clock_drift``.
 """
 
 import numpy as np
 
-from lvnav.sensors.gps.gps_time import seconds_between
-from lvnav.sensors.gps.orbit import keplerian_states
-from lvnav.sensors.gps.rinex import EphemerisRecords, NavigationData
+from lvnav.models.gnss.constants import MU, F
+from lvnav.models.gnss.gps_time import seconds_between
+from lvnav.models.gnss.orbit import keplerian_states, solve_kepler
+from lvnav.models.gnss.rinex import EphemerisRecords, NavigationData
 
 
 def _records(ephemerides):
@@ -143,3 +145,25 @@ def satellite_states(ephemerides, prn, gps_week, gps_seconds, include_tgd=False,
     if include_tgd:
         clock = clock - r.tgd
     return p_E, v_E, clock
+
+
+def satellite_clock_drift(*, sqrt_a, e, m0, delta_n, tk, tc, af1, af2,
+                          include_relativity=True):
+    """Rate of the IS-GPS-200 satellite clock offset, s/s, from the ephemeris records.
+
+    d/dt [af0 + af1 tc + af2 tc^2 + F e sqrt(A) sin E] = af1 + 2 af2 tc
+    + F e sqrt(A) cos E dE/dt, dE/dt = n / (1 - e cos E), n = sqrt(mu / A^3) + delta_n
+    (``satellite_states`` gives the offset, not its rate). The
+    relativistic part is at most 1e-13 s/s.
+
+    Args (broadcast together): the records' sqrt_a [m^1/2], e, m0 [rad], delta_n [rad/s], af1
+    [s/s], af2 [s/s^2]; tk, tc: time from toe and from toc [s].
+    """
+    A = np.asarray(sqrt_a, dtype=float) ** 2
+    n = np.sqrt(MU / A**3) + delta_n
+    drift = af1 + 2.0 * af2 * np.asarray(tc, dtype=float)
+    if include_relativity:
+        E = solve_kepler(m0 + n * tk, e)
+        cos_E = np.cos(E)
+        drift = drift + F * e * np.sqrt(A) * cos_E * n / (1.0 - e * cos_E)
+    return np.asarray(drift, dtype=float)

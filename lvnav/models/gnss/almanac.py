@@ -15,9 +15,9 @@ import re
 
 import numpy as np
 
-from lvnav.sensors.gps.constants import PI
-from lvnav.sensors.gps.gps_time import seconds_between
-from lvnav.sensors.gps.orbit import keplerian_states
+from lvnav.models.gnss.constants import PI
+from lvnav.models.gnss.gps_time import seconds_between
+from lvnav.models.gnss.orbit import keplerian_states
 
 SEM_INCLINATION_REFERENCE_SEMICIRCLES = 0.30
 """[semicircles] SEM inclinations are offsets from this value (0.30 semicircles = 54 deg)."""

@@ -9,7 +9,7 @@ import datetime
 
 import numpy as np
 
-from lvnav.sensors.gps.constants import SECONDS_PER_DAY, SECONDS_PER_WEEK
+from lvnav.models.gnss.constants import SECONDS_PER_DAY, SECONDS_PER_WEEK
 
 GPS_EPOCH = datetime.date(1980, 1, 6)
 """Calendar date of the start of GPS week 0 (a Sunday)."""

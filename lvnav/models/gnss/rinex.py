@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lvnav.sensors.gps.gps_time import gps_week_seconds, seconds_between
+from lvnav.models.gnss.gps_time import gps_week_seconds, seconds_between
 
 # Fields of a GPS record, in file order after the satellite / epoch: (name, required).
 # Lines 1 to 7 ("broadcast orbit" 1 to 7) carry four fields each.

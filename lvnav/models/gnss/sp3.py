@@ -15,8 +15,8 @@ import dataclasses
 
 import numpy as np
 
-from lvnav.sensors.gps._tables import dense_table
-from lvnav.sensors.gps.gps_time import gps_week_seconds
+from lvnav.models.gnss._tables import dense_table
+from lvnav.models.gnss.gps_time import gps_week_seconds
 
 _MISSING_CLOCK_US = 999999.0
 
