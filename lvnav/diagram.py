@@ -41,6 +41,10 @@ from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to
 from lvnav.models.gnss import nominal_constellation, read_almanac, read_navigation_file
 from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.models.processes import OCXO, TCXO
+from lvnav.models.vehicle.aerodynamics import AeroModel
+from lvnav.models.vehicle.propulsion import SolidMotor
+from lvnav.models.vehicle.stack import StackModel
+from lvnav.models.vehicle.timeline import Timeline
 from lvnav.navigation.alignment import (
     Alignment,
     align_by_vector_matching,
@@ -64,12 +68,8 @@ from lvnav.sensors.gps_faults import GpsFaultInjector
 from lvnav.sensors.gps_receiver import GpsReceiver
 from lvnav.sensors.platform import GyroStabilizedPlatform
 from lvnav.sensors.strapdown_imu import StrapdownImu
-from lvnav.vehicle.aerodynamics import AeroModel
 from lvnav.vehicle.errors import VehicleErrors
 from lvnav.vehicle.plant import STATE, LaunchVehiclePlant, PlantParameters
-from lvnav.vehicle.propulsion import SolidMotor
-from lvnav.vehicle.stack import StackModel
-from lvnav.vehicle.timeline import Timeline
 
 
 def launch_epoch(scenario: Scenario) -> datetime:

@@ -8,8 +8,8 @@ import math
 
 import pytest
 
+from lvnav.models.vehicle.aerodynamics import AeroModel
 from lvnav.scenario import Aerodynamics
-from lvnav.vehicle.aerodynamics import AeroModel
 
 
 @pytest.fixture(scope="module")

@@ -1,9 +1,9 @@
 """Propulsion: table interpolation, impulse, the solid motor and its thrust error, liquid flow.
 
 References: linear interpolation and the trapezoid rule (closed forms of a piecewise-linear
-table); the scaling F'(tau) = (1 + dF) F((1 + dF) tau) stated in ``lvnav.vehicle.propulsion``;
-an independent numerical integral (scipy.integrate.quad) of the mass flow; the rocket
-definitions mdot = F / c and c = g0 Isp.
+table); the scaling F'(tau) = (1 + dF) F((1 + dF) tau) stated in
+``lvnav.models.vehicle.propulsion``; an independent numerical integral (scipy.integrate.quad) of
+the mass flow; the rocket definitions mdot = F / c and c = g0 Isp.
 """
 
 import math
@@ -12,13 +12,13 @@ import pytest
 from scipy.integrate import quad
 
 from lvnav.earth import G0_M_S2
-from lvnav.tables import interp
-from lvnav.vehicle.propulsion import (
+from lvnav.models.vehicle.propulsion import (
     SolidMotor,
     delivered_thrust,
     liquid_mass_flow,
     table_impulse,
 )
+from lvnav.tables import interp
 
 XS = (0.0, 1.0, 3.0, 4.0)
 YS = (2.0, 6.0, -2.0, 10.0)

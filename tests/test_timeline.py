@@ -3,8 +3,8 @@
 References: the ESA VV01 launch timeline quoted in the scenario's comments (lift-off 0,
 P80 separation 114.8 s, Z23 ignition 115.6 s, Z23 separation 202.3 s, Z9 ignition 218.5 s,
 fairing jettison 223.5 s, Z9 separation 347.1 s, AVUM burn 1 at 354.1 s); burnout at the end
-of each thrust table divided by 1 + dF (lvnav.vehicle.propulsion); the sample standard deviation
-of N normal draws (relative standard error 1 / sqrt(2 N), 3.5 % for N = 400);
+of each thrust table divided by 1 + dF (lvnav.models.vehicle.propulsion); the sample standard
+deviation of N normal draws (relative standard error 1 / sqrt(2 N), 3.5 % for N = 400);
 DESIGN section 7 (one named generator per random element).
 """
 
@@ -14,9 +14,9 @@ import re
 import numpy as np
 import pytest
 
+from lvnav.models.vehicle.propulsion import SolidMotor
+from lvnav.models.vehicle.timeline import Timeline
 from lvnav.vehicle.errors import VehicleErrors
-from lvnav.vehicle.propulsion import SolidMotor
-from lvnav.vehicle.timeline import Timeline
 
 VV01_TIMELINE = {
     "lift_off": 0.0,

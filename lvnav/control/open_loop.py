@@ -8,6 +8,7 @@ inertial velocity above it; the liquid upper stage burns on a fixed schedule.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -24,7 +25,9 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
-from lvnav.scenario import OpenLoopProgram
+
+if TYPE_CHECKING:  # the scenario's programme settings, read by attribute; no runtime import
+    from lvnav.scenario import OpenLoopProgram
 
 _BLEND_LOW_M = 40e3  # below: Earth-relative velocity (zero angle of attack in still air)
 _BLEND_HIGH_M = 80e3  # above: inertial velocity (prograde)

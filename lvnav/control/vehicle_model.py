@@ -10,15 +10,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from lvnav.scenario import Scenario
-from lvnav.vehicle.aerodynamics import AeroModel
-from lvnav.vehicle.errors import VehicleErrors
-from lvnav.vehicle.propulsion import SolidMotor, liquid_mass_flow
-from lvnav.vehicle.stack import StackModel
-from lvnav.vehicle.timeline import Timeline
+from lvnav.models.vehicle.aerodynamics import AeroModel
+from lvnav.models.vehicle.propulsion import SolidMotor, liquid_mass_flow
+from lvnav.models.vehicle.stack import StackModel
+from lvnav.models.vehicle.timeline import Timeline
+
+if TYPE_CHECKING:  # the scenario's design data, read by attribute; no runtime import
+    from lvnav.scenario import Scenario
 
 _DT_S = 0.1
 
@@ -51,11 +53,10 @@ class NominalVehicle:
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> NominalVehicle:
         v = scenario.vehicle
-        nominal = VehicleErrors.nominal(len(v.stages))
         motors = tuple(
             SolidMotor.from_table(st.thrust_time_s, st.vacuum_thrust_N, st.propellant_mass_kg,
-                                  st.nozzle_exit_area_m2, nominal.thrust_error[i])
-            for i, st in enumerate(v.stages) if st.kind == "solid")
+                                  st.nozzle_exit_area_m2)
+            for st in v.stages if st.kind == "solid")
         timeline = Timeline.build(v, list(motors))
         stack = StackModel(v)
         aero = AeroModel.from_scenario(v.aerodynamics)

@@ -4,11 +4,16 @@ Drawn once per run from the seed (DESIGN section 7), each from its own named gen
 zero when the scenario's dispersions are off.
 """
 
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from lvnav.rng import element_rng
-from lvnav.scenario import Scenario
+
+if TYPE_CHECKING:  # the scenario, read by attribute; no runtime import
+    from lvnav.scenario import Scenario
 
 
 @dataclass(frozen=True)
@@ -22,12 +27,12 @@ class VehicleErrors:
     isp_error: tuple[float, ...] = ()  # relative specific-impulse error of each stage
 
     @classmethod
-    def nominal(cls, n_stages: int) -> "VehicleErrors":
+    def nominal(cls, n_stages: int) -> VehicleErrors:
         return cls((0.0,) * n_stages, ((0.0, 0.0),) * n_stages, ((0.0, 0.0),) * n_stages,
                    (0.0, 0.0), (0.0,) * n_stages)
 
     @classmethod
-    def draw(cls, scenario: Scenario) -> "VehicleErrors":
+    def draw(cls, scenario: Scenario) -> VehicleErrors:
         """This run's errors from ``scenario.seed`` (nominal when dispersions are off)."""
         n = len(scenario.vehicle.stages)
         d = scenario.dispersions

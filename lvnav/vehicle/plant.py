@@ -17,11 +17,11 @@ from lvnav import messages as msg
 from lvnav.atmosphere import AtmosphereTable, DensityDispersion, WindModel
 from lvnav.earth import A_M, OMEGA_E_RAD_S, gravitation_xyz
 from lvnav.frames import geodetic_from_xyz
-from lvnav.vehicle.aerodynamics import AeroModel
+from lvnav.models.vehicle.aerodynamics import AeroModel
+from lvnav.models.vehicle.propulsion import SolidMotor, delivered_thrust, liquid_mass_flow
+from lvnav.models.vehicle.stack import StackModel
+from lvnav.models.vehicle.timeline import Timeline
 from lvnav.vehicle.errors import VehicleErrors
-from lvnav.vehicle.propulsion import SolidMotor, delivered_thrust, liquid_mass_flow
-from lvnav.vehicle.stack import StackModel
-from lvnav.vehicle.timeline import Timeline
 
 # Continuous state layout (the first 15 elements are the truth state without `stage`).
 STATE = msg.VectorLayout(

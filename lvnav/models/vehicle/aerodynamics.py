@@ -13,11 +13,15 @@ The tables are one set for every configuration (the upper stages fly above the d
 atmosphere); the scenario names their sources.
 """
 
+from __future__ import annotations
+
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from lvnav.scenario import Aerodynamics
+if TYPE_CHECKING:  # the scenario's design data, read by attribute; no runtime import
+    from lvnav.scenario import Aerodynamics
 
 
 def _bracket(xs: tuple[float, ...], x: float) -> tuple[int, float]:
@@ -45,7 +49,7 @@ class AeroModel:
     ceiling_m: float
 
     @classmethod
-    def from_scenario(cls, a: Aerodynamics) -> "AeroModel":
+    def from_scenario(cls, a: Aerodynamics) -> AeroModel:
         return cls(
             a.reference_area_m2, a.reference_length_m, tuple(a.mach),
             tuple(math.radians(x) for x in a.alpha_deg),

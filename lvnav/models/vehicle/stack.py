@@ -15,9 +15,13 @@ Assumptions (paper, Conclusion 1.1 "assembly errors"):
 - configuration ``k`` (1-based) is the stack with stages k..n, with or without the fairing.
 """
 
-from dataclasses import dataclass
+from __future__ import annotations
 
-from lvnav.scenario import Vehicle
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the scenario's design data, read by attribute; no runtime import
+    from lvnav.scenario import Vehicle
 
 
 @dataclass(frozen=True)

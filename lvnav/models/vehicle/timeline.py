@@ -7,11 +7,16 @@ drops the spent mass exactly at these instants (DESIGN section 10: events at a k
 The liquid upper stage's burns are commanded, so they are not part of this timeline.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from lvnav.messages import StageEvent
-from lvnav.scenario import Vehicle
-from lvnav.vehicle.propulsion import SolidMotor
+from lvnav.models.vehicle.propulsion import SolidMotor
+
+if TYPE_CHECKING:  # the scenario's design data, read by attribute; no runtime import
+    from lvnav.scenario import Vehicle
 
 
 @dataclass(frozen=True)
@@ -31,7 +36,7 @@ class Timeline:
     fairing_jettison_s: float
 
     @classmethod
-    def build(cls, vehicle: Vehicle, motors: list[SolidMotor]) -> "Timeline":
+    def build(cls, vehicle: Vehicle, motors: list[SolidMotor]) -> Timeline:
         """From the vehicle data and this run's solid motors (one per solid stage, in order)."""
         t = 0.0
         timings = []
