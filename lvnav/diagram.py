@@ -21,14 +21,6 @@ from lvnav import clock
 from lvnav import messages as msg
 from lvnav.analysis.navigation_error import NavigationErrorMonitor
 from lvnav.analysis.orbit import orbit_plane_normal, raan_through_point
-from lvnav.atmosphere import (
-    DensityDispersion,
-    DiscreteGust,
-    DrydenTurbulence,
-    MeanWindProfile,
-    WindModel,
-    default_table,
-)
 from lvnav.control.autopilot import Autopilot, AutopilotGains
 from lvnav.control.guidance import Guidance, GuidanceSettings
 from lvnav.control.open_loop import OpenLoopAttitudeProgram
@@ -37,10 +29,18 @@ from lvnav.control.steering import TerminalTarget
 from lvnav.control.tvc import ActuatorLimits, TvcActuator
 from lvnav.control.vehicle_model import NominalVehicle
 from lvnav.earth import A_M, G0_M_S2, OMEGA_E_RAD_S, gmst_rad, utc_to_gps_week_seconds
+from lvnav.environment import (
+    DensityDispersion,
+    DiscreteGust,
+    DrydenTurbulence,
+    MeanWindProfile,
+    WindModel,
+)
 from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to_quat
 from lvnav.models.gnss import nominal_constellation, read_almanac, read_navigation_file
 from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.models.processes import OCXO, TCXO
+from lvnav.models.standard_atmosphere import default_table
 from lvnav.models.vehicle.aerodynamics import AeroModel
 from lvnav.models.vehicle.propulsion import SolidMotor
 from lvnav.models.vehicle.stack import StackModel

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from lvnav import messages as msg
-from lvnav.atmosphere import default_table
 from lvnav.control.autopilot import (
     Autopilot,
     AutopilotGains,
@@ -24,6 +23,7 @@ from lvnav.frames import (
     quat_multiply,
     quat_normalize,
 )
+from lvnav.models.standard_atmosphere import default_table
 
 DEG = math.radians(1.0)
 Q_CMD = quat_normalize(np.array([0.9, 0.1, -0.3, 0.3]))  # an arbitrary commanded attitude

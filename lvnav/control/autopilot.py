@@ -11,10 +11,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from lvnav import messages as msg
-from lvnav.atmosphere import default_table
 from lvnav.control.vehicle_model import NominalVehicle
 from lvnav.earth import OMEGA_E_RAD_S
 from lvnav.frames import LaunchFrame, geodetic_from_xyz, quat_conjugate, quat_multiply
+from lvnav.models.standard_atmosphere import default_table
 
 
 @dataclass(frozen=True)

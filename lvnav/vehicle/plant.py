@@ -14,9 +14,10 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from lvnav import messages as msg
-from lvnav.atmosphere import AtmosphereTable, DensityDispersion, WindModel
 from lvnav.earth import A_M, OMEGA_E_RAD_S, gravitation_xyz
+from lvnav.environment import DensityDispersion, WindModel
 from lvnav.frames import geodetic_from_xyz
+from lvnav.models.standard_atmosphere import AtmosphereTable
 from lvnav.models.vehicle.aerodynamics import AeroModel
 from lvnav.models.vehicle.propulsion import SolidMotor, delivered_thrust, liquid_mass_flow
 from lvnav.models.vehicle.stack import StackModel
