@@ -43,6 +43,7 @@ from lvnav.frames import (
     quat_conjugate,
     quat_from_rotation_vector,
     quat_multiply,
+    quat_normalize,
     quat_to_rotmat,
     rotation_vector_from_quat,
     rotmat_to_quat,
@@ -196,7 +197,7 @@ class Guidance(LeafSystem):
         (no roll manoeuvre)."""
         R_LI = self._R_IL.T
         x = R_LI @ u_I
-        z_ref = _rotmat(q_prev)[:, 2]
+        z_ref = quat_to_rotmat(quat_normalize(q_prev))[:, 2]
         z = z_ref - (z_ref @ x) * x
         if np.linalg.norm(z) < 1e-6:
             z = np.array([0.0, 0.0, 1.0]) - x[2] * x
@@ -230,7 +231,7 @@ class Guidance(LeafSystem):
             q_cmd = self._prog.attitude(t)
             if t >= self._closed_loop_start:
                 frame = SteeringFrame.at(p_I, self._s.target.plane_normal_I, t)
-                R_IB = self._R_IL @ _rotmat(nav.q_LB)
+                R_IB = self._R_IL @ quat_to_rotmat(quat_normalize(nav.q_LB))
                 params = params_from_direction(R_IB[:, 0], frame)
                 mem = replace(mem, phase=Phase.STEERING, frame=frame, params=params)
         if mem.phase in (Phase.STEERING, Phase.TERMINAL_HOLD):
@@ -241,7 +242,7 @@ class Guidance(LeafSystem):
             if mem.burning_seen and accel < 0.5 and t > self._burnout_s - 10.0:
                 # burn 1 after the ignition delay, or later if the stack needs longer to turn
                 # to the burn's attitude at the RACS slew rate (with 10 s to settle)
-                R_IB = self._R_IL @ _rotmat(nav.q_LB)
+                R_IB = self._R_IL @ quat_to_rotmat(quat_normalize(nav.q_LB))
                 t_burn1 = t + self._s.upper_stage_ignition_delay_s
                 for _ in range(2):
                     plan = plan_injection(p_I, v_I, t, t_burn1, self._upper,
@@ -317,7 +318,3 @@ class Guidance(LeafSystem):
         if t >= burns[-1].end_s:
             direction = burns[-1].direction_I
         return self._attitude_along(direction, q_old), throttle
-
-
-def _rotmat(q):
-    return quat_to_rotmat(np.asarray(q) / np.linalg.norm(q))

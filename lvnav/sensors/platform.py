@@ -70,6 +70,8 @@ from lvnav.frames import (
     pitch_yaw_roll_from_rotmat,
     quat_from_rotation_vector,
     quat_from_rotation_vector_xyz,
+    quat_multiply_xyz,
+    quat_rotate_inverse_xyz,
     quat_to_rotmat,
     rotmat_to_quat,
 )
@@ -301,24 +303,6 @@ def platform_sample(errors: PlatformErrors, eps, dW_L, R_LB, dt_s: float, z):
 # --- plain float kernels (the system's hot path) ----------------------------------------------
 
 
-def _rotate_inverse(q, v0, v1, v2):
-    """R(q)^T v for a unit quaternion q = (w, x, y, z): v + w t + u x t with u = -q_vec."""
-    q0, u0, u1, u2 = q[0], -q[1], -q[2], -q[3]
-    t0 = 2.0 * (u1 * v2 - u2 * v1)
-    t1 = 2.0 * (u2 * v0 - u0 * v2)
-    t2 = 2.0 * (u0 * v1 - u1 * v0)
-    return (v0 + q0 * t0 + u1 * t2 - u2 * t1,
-            v1 + q0 * t1 + u2 * t0 - u0 * t2,
-            v2 + q0 * t2 + u0 * t1 - u1 * t0)
-
-
-def _quat_mul(p0, p1, p2, p3, q0, q1, q2, q3):
-    return (p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
-            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
-            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
-            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0)
-
-
 def _pitch_yaw_roll_of_quat(q0, q1, q2, q3):
     """pitch_yaw_roll_from_rotmat of R(q), from the five elements it needs; any |q| > 0."""
     r00 = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
@@ -500,7 +484,7 @@ class GyroStabilizedPlatform(LeafSystem):
     def _latch_into(self, context, state):
         W = self._integrals.Eval(context)[_W].tolist()
         q0, q1, q2, q3 = self._truth.Eval(context)[_Q_IB].tolist()
-        angles = _pitch_yaw_roll_of_quat(*_quat_mul(*self._q_P0I, q0, q1, q2, q3))
+        angles = _pitch_yaw_roll_of_quat(*quat_multiply_xyz(self._q_P0I, (q0, q1, q2, q3)))
         b = self._gimbal_bias
         state.get_mutable_discrete_state(self._meas).SetFromVector(
             [0.0, 0.0, 0.0, angles[0] + b[0], angles[1] + b[1], angles[2] + b[2]])
@@ -538,7 +522,8 @@ class GyroStabilizedPlatform(LeafSystem):
         v0 = m[0] * d0 + m[1] * d1 + m[2] * d2
         v1 = m[3] * d0 + m[4] * d1 + m[5] * d2
         v2 = m[6] * d0 + m[7] * d1 + m[8] * d2
-        p0, p1, p2 = _rotate_inverse(quat_from_rotation_vector_xyz(e0, e1, e2), v0, v1, v2)
+        q_P0P = quat_from_rotation_vector_xyz(e0, e1, e2)
+        p0, p1, p2 = quat_rotate_inverse_xyz(q_P0P, v0, v1, v2)
         # the drift over the sample, driven by the true specific force in P (deviation 3)
         inv = 1.0 / (dt * _G0)
         a0, a1, a2 = p0 * inv, p1 * inv, p2 * inv
@@ -570,8 +555,8 @@ class GyroStabilizedPlatform(LeafSystem):
             n2 = 0.0
         # the gimbal angles at the sample's end: q_PB = conj(q_{P0 P}) q_{P0 I} q_IB
         qe0, qe1, qe2, qe3 = quat_from_rotation_vector_xyz(e0, e1, e2)
-        q_PI = _quat_mul(qe0, -qe1, -qe2, -qe3, *self._q_P0I)
-        pitch, yaw, roll = _pitch_yaw_roll_of_quat(*_quat_mul(*q_PI, *q_IB))
+        q_PI = quat_multiply_xyz((qe0, -qe1, -qe2, -qe3), self._q_P0I)
+        pitch, yaw, roll = _pitch_yaw_roll_of_quat(*quat_multiply_xyz(q_PI, q_IB))
         gb = self._gimbal_bias
         pitch += gb[0]
         yaw += gb[1]
