@@ -17,7 +17,7 @@ instant t (true GPS time), with tau_i the signal's flight time:
   parameters h0, h-2 of its oscillator (``lvnav.models.processes.ClockParameters``: TCXO,
   OCXO), exactly discretized.
 - dt_s: the true satellite clock (broadcast polynomial, relativistic term and T_GD, plus this
-  run's error); its rate from ``satellite_clock_drift``.
+  run's error); its rate from ``lvnav.models.gnss.ephemeris.satellite_clock_drift``.
 - I_i: the broadcast Klobuchar model (IS-GPS-200 20.3.3.5.2.5) with the navigation message's
   coefficients, times the fraction of the electron content above the receiver
   (``ionosphere_height_factor``, a Chapman layer), times (1 + k_I) with k_I this run's model
