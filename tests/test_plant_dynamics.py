@@ -13,12 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from lvnav.atmosphere import default_table
 from lvnav.earth import G0_M_S2, OMEGA_E_RAD_S
 from lvnav.frames import quat_multiply, quat_to_rotmat
+from lvnav.models.standard_atmosphere import default_table
+from lvnav.models.vehicle.aerodynamics import AeroModel
+from lvnav.models.vehicle.propulsion import SolidMotor
 from lvnav.vehicle import dynamics as dyn
-from lvnav.vehicle.aerodynamics import AeroModel
-from lvnav.vehicle.propulsion import SolidMotor
 
 RNG = np.random.default_rng(15)
 EPS = 1e-15

@@ -27,11 +27,11 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
 from lvnav.frames import LaunchFrame
+from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.navigation import ekf
 from lvnav.navigation.integration_filter import SCHEMES, IntegrationFilter
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import StrapdownMechanization
-from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
 
 FILTER_STATUS = msg.VectorLayout(
     "IntegratedFilterStatus",

@@ -75,6 +75,7 @@ import numpy as np
 
 from lvnav import messages as msg
 from lvnav.frames import LaunchFrame, quat_to_rotmat
+from lvnav.models.processes import gauss_markov_step
 from lvnav.navigation import ekf
 from lvnav.navigation.gps_pvt import atmospheric_corrections, atmospheric_rates
 from lvnav.navigation.onboard_model import OnboardModel
@@ -680,7 +681,7 @@ class IntegrationFilter:
         r_L = ekf.geocentric_L(self.frame, st.p_L)
         if self.n > self.n_core:
             sigma = self.scheme.augmented_sigmas(self, st, self.aug_sigma)
-            decay, q_aug = ekf.gauss_markov_step(dt, self._aug_T, sigma)
+            decay, q_aug = gauss_markov_step(dt, self._aug_T, sigma)
             coupling = None
             if self.kg is not None:  # d(phi)/dt = -R_LB dk_g f_x, f_x the step's mean
                 f_x = float(R_mid[:, 0] @ W) / dt

@@ -71,9 +71,9 @@ from lvnav.frames import (
     quat_to_rotmat,
     w_IE_I,
 )
+from lvnav.models.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import navigation_block_xyz, samples_per_cycle
-from lvnav.sensors.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 
 _G0 = STANDARD_GRAVITY_M_S2
 _ZERO3 = (0.0, 0.0, 0.0)

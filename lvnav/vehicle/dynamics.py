@@ -17,8 +17,8 @@ import math
 from typing import NamedTuple
 
 from lvnav.earth import OMEGA_E_RAD_S
-from lvnav.vehicle.aerodynamics import AeroModel
-from lvnav.vehicle.propulsion import SolidMotor, delivered_thrust, liquid_mass_flow
+from lvnav.models.vehicle.aerodynamics import AeroModel
+from lvnav.models.vehicle.propulsion import SolidMotor, delivered_thrust, liquid_mass_flow
 
 Vector3 = tuple[float, float, float]
 Rotation = tuple[float, float, float, float, float, float, float, float, float]

@@ -16,10 +16,14 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from lvnav import messages as msg
-from lvnav.atmosphere import AtmosphereTable, DensityDispersion, WindModel
 from lvnav.earth import A_M, OMEGA_E_RAD_S, gravitation_xyz
+from lvnav.environment import DensityDispersion, WindModel
 from lvnav.frames import geodetic_from_xyz
-from lvnav.vehicle.aerodynamics import AeroModel
+from lvnav.models.standard_atmosphere import AtmosphereTable
+from lvnav.models.vehicle.aerodynamics import AeroModel
+from lvnav.models.vehicle.propulsion import SolidMotor
+from lvnav.models.vehicle.stack import StackModel
+from lvnav.models.vehicle.timeline import Timeline
 from lvnav.vehicle.dynamics import (
     VACUUM,
     aerodynamic_loads,
@@ -36,9 +40,6 @@ from lvnav.vehicle.dynamics import (
     translational_acceleration,
 )
 from lvnav.vehicle.errors import VehicleErrors
-from lvnav.vehicle.propulsion import SolidMotor
-from lvnav.vehicle.stack import StackModel
-from lvnav.vehicle.timeline import Timeline
 
 # Continuous state layout (the first 15 elements are the truth state without `stage`).
 STATE = msg.VectorLayout(

@@ -14,9 +14,10 @@ instant t (true GPS time), with tau_i the signal's flight time:
   frame that coincides with E at t, so the Earth's rotation during the flight (Sagnac) is in;
   the true satellite (broadcast plus this run's errors) at its transmit time.
 - dt_r, ddt_r: the receiver clock, a two-state (bias, drift) random process with the Allan
-  parameters h0, h-2 of its oscillator (``ClockParameters``: TCXO, OCXO), exactly discretized.
+  parameters h0, h-2 of its oscillator (``lvnav.models.processes.ClockParameters``: TCXO,
+  OCXO), exactly discretized.
 - dt_s: the true satellite clock (broadcast polynomial, relativistic term and T_GD, plus this
-  run's error); its rate from ``satellite_clock_drift``.
+  run's error); its rate from ``lvnav.models.gnss.ephemeris.satellite_clock_drift``.
 - I_i: the broadcast Klobuchar model (IS-GPS-200 20.3.3.5.2.5) with the navigation message's
   coefficients, times the fraction of the electron content above the receiver
   (``ionosphere_height_factor``, a Chapman layer), times (1 + k_I) with k_I this run's model
@@ -39,14 +40,19 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from scipy.special import erf
 
 from lvnav import messages as msg
-from lvnav.frames import geodetic_from_xyz
-from lvnav.sensors.gps.atmosphere_delays import klobuchar_delay_s, tropospheric_delay_m
-from lvnav.sensors.gps.constants import MU, OMEGA_DOT_E, C, F
-from lvnav.sensors.gps.orbit import solve_kepler
-from lvnav.sensors.gps.visibility import VisibilityParameters, enu_axes_E, track, visibility
+from lvnav.frames import geodetic_from_xyz, rotate_z
+from lvnav.models.gnss.atmosphere_delays import (
+    ionosphere_height_factor,
+    ionosphere_height_factor_rate,
+    klobuchar_delay_s,
+    tropospheric_delay_m,
+)
+from lvnav.models.gnss.constants import OMEGA_DOT_E, C
+from lvnav.models.gnss.geometry import enu_axes_E
+from lvnav.models.processes import TCXO, ClockParameters, GaussMarkov, propagate_clock
+from lvnav.sensors.gps.visibility import VisibilityParameters, track, visibility
 
 L1_HZ = 1575.42e6
 """[Hz] GPS L1 carrier frequency."""
@@ -67,97 +73,6 @@ DEFAULT_ION_ALPHA = (4.657e-09, 1.490e-08, -5.960e-08, -1.192e-07)
 DEFAULT_ION_BETA = (81920.0, 81920.0, -65540.0, -524300.0)
 """Klobuchar coefficients used when the ephemeris source carries none (almanacs, the
 nominal constellation): those of brdc1820.10n (2010-07-01, near solar minimum)."""
-
-
-# --- receiver clock -------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class ClockParameters:
-    """Power-law coefficients of an oscillator's fractional-frequency noise.
-
-    S_y(f) = h0 + h-2 / f^2 (one-sided, 1/Hz). The two-state clock model (bias x in s, drift
-    y in s/s) is dx = (y + w_f) dt, dy = w_g dt, with white-noise spectral densities
-    S_f = h0 / 2 (s) and S_g = 2 pi^2 h-2 (1/s) (Brown and Hwang, "Introduction to Random
-    Signals and Applied Kalman Filtering", 4th ed., section 9.3); its Allan variance is
-    sigma_y^2(tau) = h0 / (2 tau) + (2 pi^2 / 3) h-2 tau. Flicker frequency noise (h-1) has no
-    finite-state model and is left out.
-
-    Attributes:
-        h0: white frequency noise coefficient, s.
-        h_minus2: random-walk frequency noise coefficient, 1/s.
-        name: a label.
-    """
-
-    h0: float
-    h_minus2: float
-    name: str = ""
-
-    @property
-    def s_f(self) -> float:
-        """Spectral density of the bias noise, s (h0 / 2)."""
-        return 0.5 * self.h0
-
-    @property
-    def s_g(self) -> float:
-        """Spectral density of the drift noise, 1/s (2 pi^2 h-2)."""
-        return 2.0 * math.pi**2 * self.h_minus2
-
-    def allan_variance(self, tau_s):
-        """sigma_y^2(tau) of the model, tau in s."""
-        tau = np.asarray(tau_s, dtype=float)
-        return self.h0 / (2.0 * tau) + (2.0 * math.pi**2 / 3.0) * self.h_minus2 * tau
-
-
-TCXO = ClockParameters(2.0e-19, 2.0e-20, "TCXO")
-"""Temperature-compensated crystal (Brown and Hwang, Table 9.1: h0 = 2e-19, h-2 = 2e-20)."""
-
-OCXO = ClockParameters(8.0e-20, 4.0e-23, "OCXO")
-"""Oven-controlled crystal (Brown and Hwang, Table 9.1: h0 = 8e-20, h-2 = 4e-23)."""
-
-
-def clock_transition(dt_s):
-    """State transition (2, 2) of the clock over dt: [[1, dt], [0, 1]]."""
-    return np.array([[1.0, dt_s], [0.0, 1.0]])
-
-
-def clock_process_noise(h0, h_minus2, dt_s):
-    """Exact discrete process noise (2, 2) of the two-state clock over dt, in s^2, s, 1.
-
-    Q = [[S_f dt + S_g dt^3 / 3, S_g dt^2 / 2], [S_g dt^2 / 2, S_g dt]], S_f = h0 / 2,
-    S_g = 2 pi^2 h-2 (``ClockParameters``). Multiply by c^2 for metres.
-    """
-    s_f = 0.5 * h0
-    s_g = 2.0 * math.pi**2 * h_minus2
-    return np.array([[s_f * dt_s + s_g * dt_s**3 / 3.0, 0.5 * s_g * dt_s**2],
-                     [0.5 * s_g * dt_s**2, s_g * dt_s]])
-
-
-def _clock_noise(params: ClockParameters, dt_s, z):
-    """Q^(1/2) z for two standard normals z, the Cholesky factor written out."""
-    q = clock_process_noise(params.h0, params.h_minus2, dt_s)
-    l11 = math.sqrt(q[0, 0])
-    l21 = q[1, 0] / l11 if l11 > 0.0 else 0.0
-    l22 = math.sqrt(max(q[1, 1] - l21 * l21, 0.0))
-    return l11 * z[..., 0], l21 * z[..., 0] + l22 * z[..., 1]
-
-
-def propagate_clock(x, dt_s, params: ClockParameters, z):
-    """The clock (bias s, drift s/s) after dt, exact discretization, with the two standard
-    normals z (2,). dt = 0 returns x unchanged."""
-    bias, drift = float(x[0]), float(x[1])
-    if dt_s <= 0.0:
-        return np.array([bias, drift])
-    w1, w2 = _clock_noise(params, dt_s, np.asarray(z, dtype=float))
-    return np.array([bias + drift * dt_s + w1, drift + w2])
-
-
-def simulate_clock(params: ClockParameters, dt_s, n, rng: np.random.Generator, x0=(0.0, 0.0)):
-    """n steps of the clock from x0, vectorized: (n + 1, 2) of (bias s, drift s/s)."""
-    w1, w2 = _clock_noise(params, dt_s, rng.standard_normal((n, 2)))
-    drift = np.concatenate([[x0[1]], x0[1] + np.cumsum(w2)])
-    bias = np.concatenate([[x0[0]], x0[0] + np.cumsum(drift[:-1] * dt_s + w1)])
-    return np.stack([bias, drift], axis=1)
 
 
 # --- signal: C/N0 and tracking noise -----------------------------------------------------
@@ -284,80 +199,6 @@ def multipath_sigma_m(elevation_rad, height_above_pad_m, params: MultipathParame
             + params.sigma_low_elevation_m * np.exp(-el / params.elevation_scale_rad)) * fade
 
 
-def propagate_multipath(m, dt_s, correlation_time_s, z):
-    """The unit-variance Gauss-Markov states after dt: phi m + sqrt(1 - phi^2) z,
-    phi = exp(-dt / tau) (exact discretization)."""
-    phi = math.exp(-dt_s / correlation_time_s)
-    return phi * np.asarray(m, dtype=float) + math.sqrt(1.0 - phi * phi) * np.asarray(z)
-
-
-# --- atmosphere above a receiver in flight ---------------------------------------------------
-
-IONOSPHERE_PEAK_HEIGHT_M = 350.0e3
-"""[m] height of the electron-density peak of the Chapman layer (the Klobuchar shell)."""
-
-IONOSPHERE_SCALE_HEIGHT_M = 70.0e3
-"""[m] scale height of the Chapman layer."""
-
-
-def ionosphere_height_factor(height_m, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
-                             scale_m=IONOSPHERE_SCALE_HEIGHT_M):
-    """Fraction of the vertical electron content above a height: a Chapman layer.
-
-    With N(z) = N_m exp((1 - z - e^-z) / 2), z = (h - h_m) / H, the content above h is, in
-    closed form, erf(e^(-z/2) / sqrt 2) of the total: 1.000 up to 150 km, 0.68 at the peak
-    (350 km), 0.27 at 500 km, 0.065 at 700 km, 0.008 at 1000 km, 3e-4 at 1450 km. The
-    Klobuchar delay (a ground
-    receiver's) is scaled by it for a receiver high in or above the ionosphere. Limitations:
-    one layer, no plasmasphere (a few TECU above 1000 km in reality), the same factor for
-    every line of sight (the obliquity is the ground receiver's).
-    """
-    z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
-    return erf(np.exp(-0.5 * z) / math.sqrt(2.0))
-
-
-def ionosphere_height_factor_rate(height_m, height_rate_m_s, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
-                                  scale_m=IONOSPHERE_SCALE_HEIGHT_M):
-    """d/dt of ``ionosphere_height_factor`` for a height changing at height_rate, 1/s."""
-    z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
-    w = np.exp(-0.5 * z)
-    return -math.sqrt(2.0 / math.pi) * np.exp(-0.5 * w * w) * w / (2.0 * scale_m) \
-        * height_rate_m_s
-
-
-def ionospheric_delay_m(ion_alpha, ion_beta, lat_rad, lon_rad, height_m, elevation_rad,
-                        azimuth_rad, gps_seconds):
-    """L1 code delay, m: c Klobuchar(lat, lon, E, A, t) times ``ionosphere_height_factor``."""
-    return (C * klobuchar_delay_s(ion_alpha, ion_beta, lat_rad, lon_rad, elevation_rad,
-                                  azimuth_rad, gps_seconds)
-            * ionosphere_height_factor(height_m))
-
-
-# --- satellite clock rate --------------------------------------------------------------------
-
-
-def satellite_clock_drift(*, sqrt_a, e, m0, delta_n, tk, tc, af1, af2,
-                          include_relativity=True):
-    """Rate of the IS-GPS-200 satellite clock offset, s/s, from the ephemeris records.
-
-    d/dt [af0 + af1 tc + af2 tc^2 + F e sqrt(A) sin E] = af1 + 2 af2 tc
-    + F e sqrt(A) cos E dE/dt, dE/dt = n / (1 - e cos E), n = sqrt(mu / A^3) + delta_n
-    (``lvnav.sensors.gps.ephemeris.satellite_states`` gives the offset, not its rate). The
-    relativistic part is at most 1e-13 s/s.
-
-    Args (broadcast together): the records' sqrt_a [m^1/2], e, m0 [rad], delta_n [rad/s], af1
-    [s/s], af2 [s/s^2]; tk, tc: time from toe and from toc [s].
-    """
-    A = np.asarray(sqrt_a, dtype=float) ** 2
-    n = np.sqrt(MU / A**3) + delta_n
-    drift = af1 + 2.0 * af2 * np.asarray(tc, dtype=float)
-    if include_relativity:
-        E = solve_kepler(m0 + n * tk, e)
-        cos_E = np.cos(E)
-        drift = drift + F * e * np.sqrt(A) * cos_E * n / (1.0 - e * cos_E)
-    return np.asarray(drift, dtype=float)
-
-
 # --- geometry: light time and the Earth's rotation -------------------------------------------
 
 
@@ -377,17 +218,6 @@ class LightTime(NamedTuple):
     range_rate_m_s: np.ndarray
     u_E: np.ndarray
     states: tuple
-
-
-def rotate_earth(p_E, angle_rad):
-    """Coordinates in E(t + tau) of vectors given in E(t), the Earth having turned by
-    angle = omega_e tau: the passive R_z(angle) of each row (angle (n,) or scalar)."""
-    p = np.atleast_2d(np.asarray(p_E, dtype=float))
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
-    out = p.copy()
-    out[:, 0] = c * p[:, 0] + s * p[:, 1]
-    out[:, 1] = -s * p[:, 0] + c * p[:, 1]
-    return out
 
 
 def light_time_geometry(p_rx_E, v_rx_E, states_at, tau0_s, tolerance_s=1e-12,
@@ -415,7 +245,7 @@ def light_time_geometry(p_rx_E, v_rx_E, states_at, tau0_s, tolerance_s=1e-12,
     tau = np.asarray(tau0_s, dtype=float).copy()
     for _ in range(max_iterations):
         states = states_at(-tau)
-        p_tx = rotate_earth(states[0], OMEGA_DOT_E * tau)
+        p_tx = rotate_z(OMEGA_DOT_E * tau, states[0])
         d = p_tx - p_rx
         rng = np.sqrt(np.einsum("ij,ij->i", d, d))
         tau_new = rng / C
@@ -427,8 +257,8 @@ def light_time_geometry(p_rx_E, v_rx_E, states_at, tau0_s, tolerance_s=1e-12,
     u = d / rng[:, None]
     p_s, v_s = np.atleast_2d(states[0]), np.atleast_2d(states[1])
     w = OMEGA_DOT_E
-    V_s = rotate_earth(v_s + np.stack([-w * p_s[:, 1], w * p_s[:, 0], np.zeros(len(p_s))],
-                                      axis=1), w * tau_used)
+    V_s = rotate_z(w * tau_used, v_s + np.stack([-w * p_s[:, 1], w * p_s[:, 0],
+                                                 np.zeros(len(p_s))], axis=1))
     V_r = v_rx + np.array([-w * p_rx[1], w * p_rx[0], 0.0])
     uVs = np.einsum("ij,ij->i", u, V_s)
     rate = (uVs - u @ V_r) / (1.0 + uVs / C)
@@ -610,8 +440,8 @@ class ReceiverModel:
         clock = propagate_clock(x[_CLOCK], dt, P.clock, z[0:2])
         mp = x[_MULTIPATH]
         if dt > 0.0:
-            mp = propagate_multipath(mp, dt, P.multipath.correlation_time_s,
-                                     z[2:2 + MAX_PRN])
+            mp = GaussMarkov(1.0, P.multipath.correlation_time_s).step(mp, dt,
+                                                                       z[2:2 + MAX_PRN])
         z_code = z[2 + MAX_PRN:2 + 2 * MAX_PRN]
         z_rate = z[2 + 2 * MAX_PRN:2 + 3 * MAX_PRN]
 
