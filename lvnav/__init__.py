@@ -1,6 +1,6 @@
 """lvnav: functional simulation of a launch vehicle's integrated onboard navigation system.
 
-Conventions (stated once, pinned by tests in ``tests/test_frames.py``):
+Conventions (stated once, pinned by tests in ``tests/unit/test_frames.py``):
 
 Frames, one capital letter each:
     I  ICS, Earth-centred inertial: Z to the pole, X to the vernal equinox of the launch epoch

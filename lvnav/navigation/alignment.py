@@ -22,7 +22,7 @@ With the truth's J2..J4 and the onboard J2 the level error left is the angle bet
 plumb lines (4.7e-6 rad at Kourou: they lie on opposite sides of the normal); a real Earth
 would add the geoid's deflection.
 
-Sensitivities (closed forms, for a body at rest in Lt; pinned in ``tests/test_alignment.py``):
+Sensitivities (closed forms, for a body at rest in Lt; pinned in ``tests/component/test_alignment.py``):
 
 - an accelerometer bias b_a with a component b_h perpendicular to f tilts the level by
   atan(b_h / |f + b_parallel|) ~ b_h / g about the horizontal axis perpendicular to b_h, and

@@ -3,7 +3,7 @@
 Plain functions of floats and tuples, no Drake, composed by
 :class:`lvnav.vehicle.plant.LaunchVehiclePlant` at every derivative evaluation (so they are
 written out in float arithmetic, DESIGN section 11). Each is tested against its closed form in
-``tests/test_plant_dynamics.py``.
+``tests/unit/test_plant_dynamics.py``.
 
 Conventions: I is the Earth-centred inertial frame, B the body (X towards the nose); ``R_IB``
 is passed row-major as the 9-tuple ``(r00, r01, ..., r22)``; body stations are metres aft of

@@ -7,7 +7,7 @@ References (tests/data/gnss/README.md): igs15904.sp3 (IGS final, SP3-c, 2010-07-
 
 import numpy as np
 import pytest
-from test_gps_data import gnss_path
+from conftest import gnss_path
 
 from lvnav.models.gnss import read_sp3
 

@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 import pytest
+from conftest import gnss_path
 from scipy.integrate import quad
-from test_gps_data import gnss_path
 
 from lvnav.models.gnss import (
     ionosphere_height_factor,

@@ -11,7 +11,7 @@ import shutil
 
 import numpy as np
 import pytest
-from test_gps_data import gnss_path
+from conftest import gnss_path
 
 from lvnav.models.gnss import (
     MU,

@@ -20,7 +20,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_gps_data import gnss_path
+from conftest import gnss_path
 
 from lvnav.models.gnss import (
     C,

@@ -15,11 +15,11 @@ import math
 
 import numpy as np
 import pytest
+from conftest import gnss_path
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from scipy.stats import chi2
-from test_gps_data import gnss_path
 
 from lvnav import messages as msg
 from lvnav.frames import R_EN_enu, geodetic_to_ecef

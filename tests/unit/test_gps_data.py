@@ -4,23 +4,16 @@ The reference files are real IGS / broadcast products described in ``tests/data/
 (origin, date and the agreement an independent IS-GPS-200 implementation reaches on them).
 The tests read them from the shared reference folder ``../shared/refdata/gnss`` next to the
 repository when it exists, and otherwise from the copy the project keeps in
-``tests/data/gnss/``, so that CI and a fresh clone run the same tests. Other GPS test modules
-import ``gnss_path`` from here.
+``tests/data/gnss/``, so that CI and a fresh clone run the same tests (``conftest.gnss_path``).
 """
 
 import hashlib
-from pathlib import Path
 
 import pytest
+from conftest import GNSS_COPY, GNSS_SHARED
 
-REPOSITORY = Path(__file__).resolve().parent.parent
-"""The repository root (this file is ``<repo>/tests/test_gps_data.py``)."""
-
-COPY_DIRECTORY = REPOSITORY / "tests" / "data" / "gnss"
-"""The project's copy of the reference files the tests use."""
-
-SHARED_DIRECTORY = REPOSITORY.parent / "shared" / "refdata" / "gnss"
-"""The shared reference folder, preferred when it exists."""
+COPY_DIRECTORY = GNSS_COPY
+SHARED_DIRECTORY = GNSS_SHARED
 
 USED_FILES = (
     "README.md",
@@ -37,16 +30,6 @@ USED_FILES = (
     "sem387.txt",
 )
 """Files the GPS tests read; each is in the copy."""
-
-
-def gnss_data_directory():
-    """The folder the tests read: the shared reference folder if present, else the copy."""
-    return SHARED_DIRECTORY if SHARED_DIRECTORY.is_dir() else COPY_DIRECTORY
-
-
-def gnss_path(name):
-    """Path of the reference file ``name`` (see ``gnss_data_directory``)."""
-    return gnss_data_directory() / name
 
 
 def _digest(path):

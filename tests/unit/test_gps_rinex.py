@@ -7,7 +7,7 @@ BRDM00DLR_S_20230730000_01D_MN.rnx (DLR merged RINEX 3.04 mixed navigation file 
 
 import numpy as np
 import pytest
-from test_gps_data import gnss_path
+from conftest import gnss_path
 
 from lvnav.models.gnss import read_navigation_file
 

@@ -7,7 +7,7 @@ clocks, RINEX clock 3.04 with 9-character clock names, 2021-04-28 19:30-20:30 GP
 
 import numpy as np
 import pytest
-from test_gps_data import gnss_path
+from conftest import gnss_path
 
 from lvnav.models.gnss import read_rinex_clock
 

@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import gnss_path
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from test_gps_data import gnss_path
 
 from lvnav import messages as msg
 from lvnav.frames import LaunchFrame, R_EN_enu, geodetic_to_ecef, rotmat_to_quat, w_IE_I

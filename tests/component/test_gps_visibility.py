@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from test_gps_data import gnss_path
+from conftest import gnss_path
 
 from lvnav.earth import A_M, B_M
 from lvnav.frames import (
