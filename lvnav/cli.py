@@ -44,7 +44,9 @@ def _parser() -> argparse.ArgumentParser:
     scenario_args(dia)
     dia.add_argument("-o", "--output", required=True,
                      help="output file: .dot, .svg or .png (the .dot is always written)")
-    dia.add_argument("--max-depth", type=int, default=1)
+    dia.add_argument("--max-depth", type=int, default=2,
+                     help="levels of subdiagrams drawn open (default 2: the elements inside "
+                          "the Truth, Sensors, Onboard and Analysis groups; 1: the groups)")
 
     mc = sub.add_parser("montecarlo", help="a campaign: the scenario run once per seed")
     mc.add_argument("scenario", help="scenario YAML file")
@@ -193,9 +195,10 @@ def _run(scenario, out: Path, quiet: bool) -> int:
 # -- diagram -----------------------------------------------------------------------------------
 
 
-def graphviz_string(built, max_depth: int = 1) -> str:
+def graphviz_string(built, max_depth: int = 2) -> str:
     """The diagram's Graphviz DOT text with Drake's per-process system ids renumbered in order
-    of appearance, so the same scenario always gives the same text."""
+    of appearance, so the same scenario always gives the same text. ``max_depth`` 2 draws the
+    elements inside the Truth, Sensors, Onboard and Analysis subdiagrams."""
     dot = built.diagram.GetGraphvizString(max_depth=max_depth, options={"path/split": "I/O"})
     ids: dict[str, str] = {}
 
@@ -205,8 +208,10 @@ def graphviz_string(built, max_depth: int = 1) -> str:
             ids[key] = str(len(ids) + 1)
         return ids[key]
 
-    # system ids appear as s<N>, cluster<N>..., and digraph _<N>
-    dot = re.sub(r"(?<=\bs)\d+\b|(?<=cluster)\d+|(?<=digraph _)\d+", renumber, dot)
+    # system ids appear as s<N>, s<N>in and s<N>out (a subdiagram's exported ports),
+    # cluster<N>..., clusters<N>in / out, and digraph _<N>
+    dot = re.sub(r"(?<=\bs)\d+(?=\b|in\b|out\b)|(?<=clusters)\d+(?=in\b|out\b)"
+                 r"|(?<=cluster)\d+|(?<=digraph _)\d+", renumber, dot)
     # Drake emits the edges in an order that varies between builds: sort each run of edges
     lines, edges, out = dot.splitlines(), [], []
     for line in lines + [""]:

@@ -1,5 +1,14 @@
 """The scenario: the YAML schema of one run, as dataclasses, and its validation.
 
+The :class:`Scenario` composes each element's own config dataclass, defined beside the element:
+the vehicle (:mod:`lvnav.vehicle.vehicle_config`), the truth's world and dispersions
+(:mod:`lvnav.vehicle.plant_config`), the open-loop programme, guidance and the autopilot
+(:mod:`lvnav.control`), the sensor grades (:mod:`lvnav.sensors.grades`), the receiver
+(:class:`lvnav.sensors.gps.receiver_model.ReceiverConfig`) and the onboard filters'
+assumptions (:mod:`lvnav.navigation.filter_config`). What is defined here is the mission and
+the run (launch, target orbit, rates, simulation) and the sections that gather several
+elements' settings under the keys the scenario files use (``ins``, ``gps``).
+
 A scenario file is loaded with pydrake's ``yaml_load_typed`` into :class:`Scenario`. Before that,
 :func:`load_scenario` walks the raw YAML against the schema so that an unknown key or a wrong type
 is reported with the file and the dotted path of the field; after it, :func:`validate` rejects
@@ -28,8 +37,15 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from lvnav import clock
+from lvnav.control.autopilot import AutopilotConfig
+from lvnav.control.guidance import GuidanceConfig
+from lvnav.control.open_loop import OpenLoopProgram
+from lvnav.navigation.filter_config import BIAS_MODELS, OSCILLATORS, FilterConfig
+from lvnav.sensors.gps.receiver_model import ReceiverConfig
 from lvnav.sensors.gps_faults import GpsFault
 from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
+from lvnav.vehicle.plant_config import Dispersions, Environment
+from lvnav.vehicle.vehicle_config import Stage, Vehicle
 
 
 class ScenarioError(ValueError):
@@ -68,180 +84,10 @@ class Launch:
 
 
 @dataclass
-class Stage:
-    """One stage of the stack, listed bottom (1st) to top (4th).
-
-    A solid stage has a thrust table against time from ignition, ending at burnout; a liquid
-    stage has one constant vacuum thrust and burns when the ``engine_command`` input says so.
-    The propellant's mass flow is the thrust divided by the effective exhaust velocity that makes
-    the whole table burn exactly ``propellant_mass_kg``; validation checks that velocity against
-    ``vacuum_isp_s``.
-    """
-
-    name: str = ""
-    kind: str = "solid"  # "solid" or "liquid"
-    propellant_mass_kg: float = 0.0
-    dry_mass_kg: float = 0.0  # inert mass dropped at separation, interstage included
-    vacuum_isp_s: float = 0.0
-    nozzle_exit_area_m2: float = 0.0  # thrust loss p_atm * A_exit
-    thrust_time_s: list[float] = field(default_factory=list)  # from ignition (solid)
-    vacuum_thrust_N: list[float] = field(default_factory=list)  # table (solid) or one value
-    ignition_delay_s: float = 0.0  # from the previous separation (1st stage: lift-off, 0)
-    separation_delay_s: float = 0.0  # from burnout (end of the table) to separation
-    top_station_m: float = 0.0  # distance of the stage's top from the nose tip
-    length_m: float = 0.0
-    diameter_m: float = 0.0
-    nozzle_pivot_above_base_m: float = 0.0  # TVC pivot, measured up from the stage's base
-    max_deflection_deg: float = 6.0  # TVC nozzle deflection limit
-    max_deflection_rate_deg_s: float = 20.0  # TVC slew rate limit
-
-
-@dataclass
-class Fairing:
-    mass_kg: float = 0.0
-    top_station_m: float = 0.0
-    length_m: float = 0.0
-    diameter_m: float = 0.0
-    jettison_stage: int = 3  # jettisoned while this stage (1-based) burns ...
-    jettison_delay_s: float = 5.0  # ... this long after its ignition
-
-
-@dataclass
-class Payload:
-    mass_kg: float = 0.0
-    top_station_m: float = 0.0
-    length_m: float = 0.0
-    diameter_m: float = 0.0
-
-
-@dataclass
-class Aerodynamics:
-    """Rigid-body aerodynamic tables of the stack, referenced to ``reference_area_m2``.
-
-    Coefficient tables have one row per Mach number and one column per angle of attack.
-    """
-
-    reference_area_m2: float = 0.0
-    reference_length_m: float = 0.0  # for the damping derivative
-    mach: list[float] = field(default_factory=list)
-    alpha_deg: list[float] = field(default_factory=list)  # total angle of attack
-    axial_force_coefficient: list[list[float]] = field(default_factory=list)  # C_A
-    normal_force_coefficient: list[list[float]] = field(default_factory=list)  # C_N
-    center_of_pressure_station_m: list[float] = field(default_factory=list)  # against mach
-    pitch_damping_coefficient: float = 0.0  # C_mq, per rad (negative is damping)
-    ceiling_m: float = 150000.0  # above this height aerodynamic forces are not computed
-
-
-@dataclass
-class Vehicle:
-    stages: list[Stage] = field(default_factory=list)
-    fairing: Fairing = field(default_factory=Fairing)
-    payload: Payload = field(default_factory=Payload)
-    aerodynamics: Aerodynamics = field(default_factory=Aerodynamics)
-
-
-@dataclass
-class Gust:
-    """A discrete 1-cosine gust met at an altitude band."""
-
-    start_altitude_m: float = 0.0
-    length_m: float = 0.0  # altitude band of the whole gust; the peak is at its middle
-    amplitude_m_s: float = 0.0
-    direction_from_deg: float = 0.0  # meteorological: where it blows from, clockwise from north
-
-
-@dataclass
-class Turbulence:
-    """Dryden turbulence, frozen along altitude."""
-
-    enabled: bool = False
-    sigma_m_s: float = 0.0  # intensity of each component
-    length_m: float = 533.0  # scale length of each component
-    top_m: float = 20000.0  # no turbulence above this height
-
-
-@dataclass
-class Wind:
-    """The mean wind profile (the scenario's design wind) plus gusts and turbulence."""
-
-    altitude_m: list[float] = field(default_factory=list)
-    speed_m_s: list[float] = field(default_factory=list)
-    direction_from_deg: list[float] = field(default_factory=list)
-    gusts: list[Gust] = field(default_factory=list)
-    turbulence: Turbulence = field(default_factory=Turbulence)
-
-
-@dataclass
-class Environment:
-    """The truth's environment model (the detailed model of the paper's problem 3)."""
-
-    gravity_zonal_degree: int = 4  # 0 central, 2 J2, 3 J3, 4 J4
-    wind: Wind = field(default_factory=Wind)
-
-
-@dataclass
-class Dispersions:
-    """One-sigma values of the per-run random errors; drawn only when ``enabled``."""
-
-    enabled: bool = False
-    thrust_magnitude_sigma: float = 0.0  # relative error of each solid motor's thrust level
-    isp_sigma: float = 0.0  # relative error of each solid motor's specific impulse (impulse)
-    thrust_misalignment_sigma_deg: float = 0.0  # angle of the thrust line, per axis
-    thrust_offset_sigma_m: float = 0.0  # lateral offset of the thrust line, per axis
-    cg_offset_sigma_m: float = 0.0  # assembly error: lateral centre-of-mass offset, per axis
-    density_sigma: float = 0.0  # relative density dispersion
-    density_correlation_length_m: float = 5000.0
-    wind_speed_sigma: float = 0.0  # relative error of the mean wind profile's speed
-
-
-@dataclass
 class TargetOrbit:
     perigee_altitude_km: float = 0.0
     apogee_altitude_km: float = 0.0
     inclination_deg: float = 0.0
-
-
-@dataclass
-class OpenLoopProgram:
-    """The open-loop attitude programme flown in the plant's kinematic mode.
-
-    Vertical rise, a pitch-over towards the launch azimuth, then zero angle of attack relative to
-    the rotating Earth (a gravity turn); in vacuum the vehicle holds its Earth-relative velocity
-    direction. The upper stage burns on the schedule given here.
-    """
-
-    vertical_rise_s: float = 5.0
-    pitch_over_duration_s: float = 10.0
-    pitch_over_angle_deg: float = 3.0  # tilt of the body axis from vertical at the end
-    upper_stage_burns_s: list[list[float]] = field(default_factory=list)  # [start, duration]
-
-
-@dataclass
-class GuidanceConfig:
-    """Guidance of stages 2-3 and the 4th stage's injection (the six_dof mode)."""
-
-    algorithm: str = "terminal"  # "terminal" (re-solved linear tangent) or "trajectory"
-    terminal_altitude_km: float = 400.0  # the 3rd stage's terminal point: burnout altitude ...
-    terminal_flight_path_angle_deg: float = 0.0  # ... and flight-path angle
-    major_cycle_s: float = 1.0  # re-solve period of the terminal steering
-    freeze_before_burnout_s: float = 8.0  # steering frozen this long before burnout
-    tracking_position_gain_per_s2: float = 0.004  # traditional algorithm's feedback gains
-    tracking_velocity_gain_per_s: float = 0.1
-    onboard_gravity_zonal_degree: int = 2  # the onboard model's gravity (2: J2)
-    max_command_rate_deg_s: float = 5.0  # the commanded attitude turns no faster
-
-
-@dataclass
-class AutopilotConfig:
-    """Attitude stabilization and the TVC actuator."""
-
-    tvc_natural_frequency_rad_s: list[float] = field(default_factory=lambda: [2.0, 2.5, 2.5])
-    tvc_damping: float = 0.7
-    racs_natural_frequency_rad_s: float = 0.6
-    racs_damping: float = 0.8
-    racs_max_torque_N_m: float = 300.0
-    racs_max_rate_deg_s: float = 3.0
-    tvc_time_constant_s: float = 0.03  # the nozzle servo's first-order lag
 
 
 @dataclass
@@ -263,24 +109,19 @@ class InsConfig:
 
 
 @dataclass
-class GpsConfig:
+class GpsConfig(ReceiverConfig):
     """The GPS constellation and the receiver (seed paper: problems 5 and 6, Conclusion 1.4-1.5).
 
-    With ``enabled`` the diagram carries the constellation, the receiver and its own PVT filter;
-    the INS-only navigators do not use them (the integration schemes will).
+    The receiver's own fields are those of :class:`ReceiverConfig` (the receiver's config, one
+    schema), under the same ``gps`` keys; this section adds the constellation's, the receiver's
+    own solution and the scripted faults. With ``enabled`` the diagram carries the
+    constellation, the receiver and its own PVT filter; the integration schemes fly on them.
     """
 
     enabled: bool = False
     ephemeris_file: str = ""  # RINEX navigation file or YUMA/SEM almanac; "" = the nominal 24
     exclude_prns: list[int] = field(default_factory=list)
     ephemeris_errors_enabled: bool = True  # per-run orbit (RTN) and clock errors of each satellite
-    receiver_clock: str = "tcxo"  # "tcxo" or "ocxo"
-    channels: int = 12
-    antenna_boresight_B: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])  # unit-free
-    antenna_mask_deg: float = 0.0  # lowest elevation above the antenna plane
-    elevation_mask_deg: float = 5.0  # local elevation mask near the ground ...
-    elevation_mask_max_height_m: float = 10.0e3  # ... below this height
-    grazing_height_m: float = 100.0e3  # lines of sight pass above this height (atmosphere)
     solution: str = "kf"  # the receiver's own solution: "kf" (its filter) or "ls" (per epoch)
     # scripted faults on the receiver's epochs (degraded-sky tests): each {kind: outage |
     # satellite_limit | pseudorange_step, start_s, end_s, max_satellites, prn, step_m}
@@ -330,6 +171,7 @@ class Scenario:
     autopilot: AutopilotConfig = field(default_factory=AutopilotConfig)
     ins: InsConfig = field(default_factory=InsConfig)
     gps: GpsConfig = field(default_factory=GpsConfig)
+    filter: FilterConfig = field(default_factory=FilterConfig)
     rates: Rates = field(default_factory=Rates)
     simulation: Simulation = field(default_factory=Simulation)
 
@@ -444,13 +286,14 @@ def _apply_override(data: dict, item: str, source: str) -> None:
             continue
         if not (dataclasses.is_dataclass(schema) and part in _field_types(schema)):
             raise ScenarioError(source, path, "unknown field")
-        field_type = _field_types(schema)[part]
+        field_type = _optional_inner(_field_types(schema)[part])
         if last:
             node[part] = value
             return
         if part not in node or node[part] is None:
             default = getattr(schema(), part)
-            node[part] = _to_plain(default)
+            # an optional section left out (None) starts from its own type's defaults
+            node[part] = _to_plain(field_type() if default is None else default)
         node = node[part]
         schema = field_type
 
@@ -467,6 +310,22 @@ def _field_types(schema) -> dict[str, typing.Any]:
     return typing.get_type_hints(schema)
 
 
+def _optional_inner(t):
+    """X of ``typing.Optional[X]`` (the only union the schema uses); other types unchanged."""
+    if typing.get_origin(t) in (typing.Union, types.UnionType):
+        args = typing.get_args(t)
+        if len(args) != 2 or type(None) not in args:
+            raise TypeError("the scenario schema's only unions are typing.Optional[X]")
+        return next(a for a in args if a is not type(None))
+    return t
+
+
+def _infinite_defaults(schema) -> set[str]:
+    """The float fields of a dataclass whose default is infinite: they accept ``.inf``."""
+    return {f.name for f in dataclasses.fields(schema)
+            if isinstance(f.default, float) and math.isinf(f.default)}
+
+
 _TYPE_NAMES = {float: ("a number", "numbers"), int: ("an integer", "integers"),
                str: ("a string", "strings"), bool: ("a boolean (true/false)", "booleans")}
 
@@ -478,6 +337,9 @@ def _type_name(t, plural: bool = False) -> str:
     if typing.get_origin(t) is list:
         inner = _type_name(typing.get_args(t)[0], plural=True)
         return f"lists of {inner}" if plural else f"a list of {inner}"
+    if _optional_inner(t) is not t:
+        inner = _type_name(_optional_inner(t), plural)
+        return f"{inner} or null"
     one, many = _TYPE_NAMES.get(t, (str(t), str(t)))
     return many if plural else one
 
@@ -485,22 +347,24 @@ def _type_name(t, plural: bool = False) -> str:
 _YAML11_MISSED_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
 
 
-def _check_types(value, t, path: str, source: str):
+def _check_types(value, t, path: str, source: str, infinite_ok: bool = False):
     """Walk raw YAML data against the schema type ``t``; raise at the first mismatch.
 
     Returns the value, with exponent floats that YAML 1.1 reads as strings (``1e-7``) made
-    floats where the schema wants a float.
+    floats where the schema wants a float. Numbers must be finite, except in a field whose
+    default is infinite (``infinite_ok``); ``typing.Optional`` fields also take null.
     """
     where = path or "<top level>"
     if dataclasses.is_dataclass(t):
         if not isinstance(value, dict):
             raise ScenarioError(source, where, f"expected a mapping, got {value!r}")
         types_ = _field_types(t)
+        infinite = _infinite_defaults(t)
         for key, sub in value.items():
             sub_path = f"{path}.{key}" if path else str(key)
             if key not in types_:
                 raise ScenarioError(source, sub_path, "unknown field")
-            value[key] = _check_types(sub, types_[key], sub_path, source)
+            value[key] = _check_types(sub, types_[key], sub_path, source, key in infinite)
         return value
     origin = typing.get_origin(t)
     if origin is list:
@@ -510,7 +374,9 @@ def _check_types(value, t, path: str, source: str):
         return [_check_types(item, item_type, f"{path}[{i}]", source)
                 for i, item in enumerate(value)]
     if origin in (typing.Union, types.UnionType):
-        raise TypeError("unions are not used in the scenario schema")
+        if value is None:
+            return None
+        return _check_types(value, _optional_inner(t), path, source, infinite_ok)
     if t is float and isinstance(value, str) and _YAML11_MISSED_FLOAT.match(value.strip()):
         value = float(value)
     ok = {
@@ -526,7 +392,7 @@ def _check_types(value, t, path: str, source: str):
             value = float(value)
         except OverflowError:
             raise ScenarioError(source, where, f"too large for a number: {value!r}") from None
-        if not math.isfinite(value):
+        if not (math.isfinite(value) or (infinite_ok and value == math.inf)):
             raise ScenarioError(source, where, f"must be finite, got {value!r}")
     return value
 
@@ -600,6 +466,7 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
             c.fail("integration", f"integration: {s.integration} needs gps.enabled: true")
     _validate_ins(c, s.ins)
     _validate_gps(c, s.gps)
+    _validate_filter(c, s.filter, s)
     m = s.simulation
     c.one_of("simulation.plant_mode", m.plant_mode, PLANT_MODES)
     c.one_of("simulation.integrator", m.integrator, INTEGRATORS)
@@ -809,12 +676,61 @@ def _validate_gps(c: _Checker, g: GpsConfig) -> None:
     c.within("gps.elevation_mask_deg", g.elevation_mask_deg, -10.0, 90.0)
     c.non_negative("gps.elevation_mask_max_height_m", g.elevation_mask_max_height_m)
     c.non_negative("gps.grazing_height_m", g.grazing_height_m)
+    c.one_of("gps.channel_selection", g.channel_selection, ("antenna_elevation", "cn0"))
+    for name in ("initial_clock_bias_sigma_s", "initial_clock_drift_sigma",
+                 "ionosphere_model_error_sigma", "troposphere_model_error_sigma"):
+        c.non_negative(f"gps.{name}", getattr(g, name))
+    for name in ("correlation_time_s", "fade_height_m", "elevation_scale_rad"):
+        c.positive(f"gps.multipath.{name}", getattr(g.multipath, name))
+    for name in ("dll_bandwidth_hz", "integration_time_s", "fll_bandwidth_hz", "fll_factor",
+                 "chip_m", "wavelength_m"):
+        c.positive(f"gps.loops.{name}", getattr(g.loops, name))
+    c.within("gps.loops.correlator_spacing_chips", g.loops.correlator_spacing_chips, 0.01, 1.0)
     c.one_of("gps.solution", g.solution, ("kf", "ls"))
     for i, fault in enumerate(g.faults):
         try:
             GpsFault.from_mapping(dataclasses.asdict(fault))
         except ValueError as e:
             c.fail(f"gps.faults[{i}]", str(e))
+
+
+def _validate_filter(c: _Checker, f: FilterConfig, s: Scenario) -> None:
+    p = "filter"
+    c.one_of(f"{p}.oscillator", f.oscillator, ("", *OSCILLATORS))
+    c.one_of(f"{p}.bias_model", f.bias_model, BIAS_MODELS)
+    for name in ("sigma_p0_m", "sigma_v0_m_s", "covariance_period_s", "sigma_clock0_m",
+                 "sigma_clock_drift0_m_s", "loose_r_factor", "default_fix_sigma_m",
+                 "default_fix_sigma_m_s", "sis_time_s", "fix_bias_time_s"):
+        c.positive(f"{p}.{name}", getattr(f, name))
+    for name in ("ure_sigma_m", "rate_sigma_floor_m_s", "sis_sigma_m", "iono_scale_sigma"):
+        c.non_negative(f"{p}.{name}", getattr(f, name))
+    for name in ("aggressive_r_factor", "fix_bias_sigma_m"):
+        if getattr(f, name) is not None:
+            c.positive(f"{p}.{name}", getattr(f, name))
+    for name in ("g_sensitivity_sigma", "drift_rate_psd"):
+        if getattr(f, name) is not None:
+            c.non_negative(f"{p}.{name}", getattr(f, name))
+    if not 0.0 < f.gate_probability < 1.0:
+        c.fail(f"{p}.gate_probability", f"must lie in (0, 1), got {f.gate_probability!r}")
+    c.within(f"{p}.fix_white_fraction", f.fix_white_fraction, 0.0, 1.0)
+    c.within(f"{p}.range_bias_channels", f.range_bias_channels, 0, 32)
+    if s.navigation in ("sins", "gsp"):  # the covariance steps a whole number of INS samples
+        hz = s.rates.imu_hz if s.navigation == "sins" else s.rates.platform_hz
+        ratio = f.covariance_period_s * hz
+        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            c.fail(f"{p}.covariance_period_s", f"must be a whole number of the INS's sample "
+                   f"periods (1 / {hz:g} s), got {f.covariance_period_s!r}")
+    for name in ("strapdown_accelerometer", "strapdown_gyro", "platform"):
+        if getattr(f, name) is not None:
+            _validate_grade(c, f"{p}.{name}", getattr(f, name))
+    r = f.receiver
+    p = "filter.receiver"
+    c.positive(f"{p}.acceleration_psd_m2_s3", r.acceleration_psd_m2_s3)
+    c.positive(f"{p}.ure_fade_height_m", r.ure_fade_height_m)
+    for name in ("ure_sigma_m", "rate_sigma_floor_m_s", "iono_model_sigma", "tropo_model_sigma",
+                 "sis_sigma_m"):
+        c.non_negative(f"{p}.{name}", getattr(r, name))
+    c.within(f"{p}.range_bias_channels", r.range_bias_channels, 0, 32)
 
 
 def _validate_grade(c: _Checker, path: str, grade) -> None:

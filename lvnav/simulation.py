@@ -1,23 +1,24 @@
-"""Run one scenario: build its diagram, simulate it with Drake's Simulator, collect the logs.
+"""Simulate a built diagram with Drake's Simulator and collect what the run produced.
 
-The simulation advances from event to event of the run's timeline so that the truth state is
-captured exactly at each staging instant (just before the event's update), then to the end.
+:func:`simulate` flies any diagram built by :func:`lvnav.builder.assemble` (or
+:func:`lvnav.diagram.build_diagram`) through :func:`lvnav.flight.fly`, from staging event to
+staging event so that the truth state is captured exactly at each (just before the event's
+update), and returns the :class:`RunResult` whose :func:`summary` ``lvnav run`` writes;
+:func:`run` is ``simulate(build_diagram(scenario))``.
 """
-
-from __future__ import annotations
 
 import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
 from lvnav import messages as msg
 from lvnav.analysis.navigation_error import error_at
 from lvnav.analysis.orbit import osculating_elements
 from lvnav.diagram import BuiltDiagram, build_diagram
 from lvnav.earth import A_M
+from lvnav.flight import fly, truth_now
 from lvnav.frames import geodetic_from_xyz
 from lvnav.messages import StageEvent
 from lvnav.scenario import Scenario
@@ -47,65 +48,34 @@ class RunResult:
     filter_status: np.ndarray | None = None  # (n, FILTER_STATUS.size) of an integration scheme
 
 
-_AFTER_LAST_BURN_S = 5.0
-
-
-def _integrator(simulator: Simulator, scenario: Scenario) -> None:
-    sim = scenario.simulation
-    integrator = ResetIntegratorFromFlags(simulator, sim.integrator, sim.max_step_s)
-    if sim.integrator == "runge_kutta2":  # no error estimate: fixed steps of max_step_s
-        integrator.set_fixed_step_mode(True)
-    else:
-        integrator.set_target_accuracy(sim.accuracy)
-
-
-def _truth_now(built: BuiltDiagram, context) -> np.ndarray:
-    plant = built.plant
-    plant_context = plant.GetMyContextFromRoot(context)
-    return plant.GetOutputPort("truth_state").Eval(plant_context).copy()
-
-
 def run(scenario: Scenario, progress=None) -> RunResult:
-    """Simulate ``scenario`` to ``simulation.end_time_s``, or further: to 5 s past the last
+    """Build the diagram of ``scenario`` and simulate it (:func:`simulate`)."""
+    return simulate(build_diagram(scenario), progress)
+
+
+def simulate(built: BuiltDiagram, progress=None) -> RunResult:
+    """Simulate a built diagram to ``simulation.end_time_s``, or further: to 5 s past the last
     burn of the upper stage's injection plan when guidance has planned one ending later.
+
+    The loggers that the diagram carries (``built.loggers``: truth and flight always; the
+    others when their systems fly) fill the result; its wall time counts the build's.
 
     Args:
         progress: optional callable ``progress(t_s, end_s)`` called between segments.
     """
     wall0 = time.perf_counter()
-    built = build_diagram(scenario)
-    simulator = Simulator(built.diagram)
-    context = simulator.get_mutable_context()
+    scenario = built.scenario
     start = built.params.start_time_s
-    context.SetTime(start)
-    built.plant.set_initial_state(built.plant.GetMyMutableContextFromRoot(context))
-    _integrator(simulator, scenario)
-    simulator.Initialize()
-
-    end = scenario.simulation.end_time_s
-    timeline_events = [e for e in built.params.timeline.events() if start <= e.t_s <= end]
-    event_states: dict[str, np.ndarray] = {}
-    for ev in timeline_events:
-        simulator.AdvanceTo(ev.t_s)
-        event_states[ev.name] = _truth_now(built, context)
-        if progress is not None:
-            progress(ev.t_s, end)
-    simulator.AdvanceTo(end)
-    guidance = built.systems.get("Guidance")
-    if guidance is not None and scenario.simulation.extend_past_injection:
-        # run on past the last planned upper-stage burn, so that the final orbit is the one
-        # the injection leaves
-        plan = guidance.GetOutputPort("injection_plan").Eval(
-            guidance.GetMyContextFromRoot(context))
-        if plan is not None and plan.burns[-1].end_s + _AFTER_LAST_BURN_S > end:
-            end = plan.burns[-1].end_s + _AFTER_LAST_BURN_S
-            simulator.AdvanceTo(end)
-    final_state = _truth_now(built, context)
+    flown = fly(built, progress)
+    context = flown.simulator.get_context()
+    end = flown.end_s
+    final_state = truth_now(built, context)
 
     truth_log = built.loggers["truth"].FindLog(context)
     flight_log = built.loggers["flight"].FindLog(context)
     t = truth_log.sample_times()
-    events = list(timeline_events)
+    events = list(flown.timeline_events)
+    guidance = built.systems.get("Guidance")
     program = built.systems.get("OpenLoopAttitudeProgram")
     if program is not None and scenario.vehicle.stages[-1].kind == "liquid":
         burns = scenario.open_loop.upper_stage_burns_s
@@ -152,10 +122,10 @@ def run(scenario: Scenario, progress=None) -> RunResult:
         truth=truth_log.data().T.copy(),
         flight=flight_log.data().T.copy(),
         events=events,
-        event_states=event_states,
+        event_states=flown.event_states,
         final_state=final_state,
         sim_time_s=float(context.get_time() - start),
-        wall_time_s=time.perf_counter() - wall0,
+        wall_time_s=time.perf_counter() - wall0 + built.build_wall_time_s,
         built=built,
         **extras,
     )
@@ -228,7 +198,6 @@ def gps_visibility(result: RunResult, step_s: float = 1.0, t_max_s: float | None
     """Visible and tracked satellites and the PDOP along the run's true trajectory, every
     ``step_s`` from lift-off (``lvnav.sensors.gps.visibility.visibility_along_trajectory`` with
     the run's constellation and receiver rules); None without GPS."""
-    from lvnav.diagram import receiver_parameters
     from lvnav.frames import R_z, quat_to_rotmat
     from lvnav.sensors.gps.visibility import visibility_along_trajectory
 
@@ -248,7 +217,7 @@ def gps_visibility(result: RunResult, step_s: float = 1.0, t_max_s: float | None
     R_EB = np.array([R_z(frame.S_rad(tk)) @ quat_to_rotmat(x[ts.q_IB] / np.linalg.norm(
         x[ts.q_IB])) for tk, x in zip(t, truth, strict=True)])
     return visibility_along_trajectory(t, p_E, R_EB, constellation.model.satellites_at,
-                                       receiver_parameters(result.scenario))
+                                       result.scenario.gps)
 
 
 def gps_summary(result: RunResult) -> dict | None:

@@ -8,8 +8,8 @@ import math
 
 import pytest
 
-from lvnav.scenario import Aerodynamics
 from lvnav.vehicle.aerodynamics import AeroModel
+from lvnav.vehicle.vehicle_config import Aerodynamics
 
 
 @pytest.fixture(scope="module")

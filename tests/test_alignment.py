@@ -172,10 +172,10 @@ def test_error_budget_matches_the_alignment_of_drawn_imus():
     """Reference: sampling. 400 StrapdownImus of the default grades, each with its own drawn
     errors (bias, correlated drift, scale factor, misalignment, g-sensitivity, noise), aligned
     from 300 s of samples at rest: the spread of the level and azimuth errors is the error
-    budget of ``lvnav.diagram.alignment_sigmas_L`` (400 runs: the sample std is within
+    budget of ``lvnav.builder.alignment_sigmas_L`` (400 runs: the sample std is within
     4 / sqrt(800) = 14 % of the truth, so 15 %). The azimuth budget is 1.5 times the
     gyro bias's closed form alone: the correlated drift and the drift under 1 g count too."""
-    from lvnav.diagram import alignment_sigmas_L
+    from lvnav.builder import alignment_sigmas_L
     from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
     from lvnav.sensors.strapdown_imu import StrapdownImu
 

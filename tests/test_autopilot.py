@@ -8,14 +8,14 @@ import pytest
 
 from lvnav import messages as msg
 from lvnav.atmosphere import default_table
+from lvnav.builder import launch_frame
 from lvnav.control.autopilot import (
     Autopilot,
-    AutopilotGains,
+    AutopilotConfig,
     attitude_error,
     desired_acceleration,
 )
 from lvnav.control.vehicle_model import NominalVehicle
-from lvnav.diagram import launch_frame
 from lvnav.earth import OMEGA_E_RAD_S
 from lvnav.frames import (
     geodetic_from_xyz,
@@ -101,12 +101,9 @@ def test_max_rate_caps_the_implied_rate_command():
 
 @pytest.fixture(scope="module")
 def setup(vv01):
-    frame, _ = launch_frame(vv01)
-    vehicle = NominalVehicle.from_scenario(vv01)
-    a = vv01.autopilot
-    gains = AutopilotGains(tuple(a.tvc_natural_frequency_rad_s), a.tvc_damping,
-                           a.racs_natural_frequency_rad_s, a.racs_damping, a.racs_max_torque_N_m,
-                           math.radians(a.racs_max_rate_deg_s))
+    frame, _ = launch_frame(vv01.launch)
+    vehicle = NominalVehicle.from_vehicle(vv01.vehicle)
+    gains: AutopilotConfig = vv01.autopilot
     autopilot = Autopilot(gains, vehicle, frame, 0.02, 0.0)
     return autopilot, vehicle, frame, gains
 
@@ -239,7 +236,7 @@ def test_coast_slew_is_rate_limited_and_torque_clipped_per_axis(setup):
     np.testing.assert_array_equal(tvc, 0.0)
     i = veh.index(t)
     kd = 2 * gains.racs_damping * gains.racs_natural_frequency_rad_s
-    alpha = -kd * gains.racs_max_rate_rad_s * u
+    alpha = -kd * math.radians(gains.racs_max_rate_deg_s) * u
     limit = gains.racs_max_torque_N_m
     assert abs(veh.Ixx[i] * alpha[0]) < limit < abs(veh.Iyy[i] * alpha[1])
     np.testing.assert_allclose(racs, [veh.Ixx[i] * alpha[0], -limit, -limit], rtol=1e-12)

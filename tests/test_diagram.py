@@ -1,4 +1,4 @@
-"""The diagram builder: named systems, wiring, determinism, and the committed graph exports."""
+"""The scenario's diagram: named systems, wiring, determinism, and the committed graph exports."""
 
 import copy
 import pickle
@@ -6,14 +6,44 @@ import pickle
 import numpy as np
 import pytest
 from conftest import REPO, SCENARIOS
+from pydrake.systems.framework import Diagram
 
 from lvnav.cli import graphviz_string
 from lvnav.diagram import build_diagram
 from lvnav.simulation import run
 
 
+def _leaves(diagram):
+    for system in diagram.GetSystems():
+        if isinstance(system, Diagram):
+            yield from _leaves(system)
+        else:
+            yield system
+
+
 def _names(built):
-    return sorted(system.get_name() for system in built.diagram.GetSystems())
+    """The names of the leaf systems, inside the subdiagrams too."""
+    return sorted(system.get_name() for system in _leaves(built.diagram))
+
+
+def _parent(built, system):
+    return next(d for d in built.subdiagrams.values() if system in d.GetSystems())
+
+
+def _source(built, system, port_name):
+    """(system, output port name) that feeds ``system``'s input ``port_name``, followed
+    through the subdiagrams' exported ports."""
+    inner = _parent(built, system)
+    key = (system, system.GetInputPort(port_name).get_index())
+    if key in inner.connection_map():
+        source, index = inner.connection_map()[key]
+        return source, source.get_output_port(index).get_name()
+    exported = next(port.get_index() for port in map(inner.get_input_port,
+                                                     range(inner.num_input_ports()))
+                    if key in inner.GetInputPortLocators(port.get_index()))
+    outer, index = built.diagram.connection_map()[(inner, exported)]
+    source, index = outer.get_output_port_locator(outer.get_output_port(index).get_index())
+    return source, source.get_output_port(index).get_name()
 
 
 GPS_SYSTEMS = ["GpsConstellation", "GpsReceiver", "GpsNavigator", "GpsSolutionInL",
@@ -43,7 +73,7 @@ def test_an_integration_scheme_replaces_the_platform_navigator(vv01):
     built = build_diagram(s)
     names = _names(built)
     assert "PlatformNavigator" not in names and "GyroStabilizedPlatform" in names
-    nav = built.diagram.GetSubsystemByName("IntegratedNavigator")
+    nav = built.systems["IntegratedNavigator"]
     assert type(nav).__name__ == "IntegratedPlatformNavigator"
     assert nav.GetInputPort("platform_measurement").size() == 6
 
@@ -56,15 +86,14 @@ def test_gps_faults_put_the_injector_before_every_user_of_the_receiver(vv01):
     s.gps.faults = [GpsFault("outage", 100.0, 130.0)]
     built = build_diagram(s)
     assert "GpsFaultInjector" in _names(built)
-    inj = built.diagram.GetSubsystemByName("GpsFaultInjector")
+    inj = built.systems["GpsFaultInjector"]
     assert inj.faults == (GpsFault("outage", 100.0, 130.0),)
     for consumer, port in (("GpsNavigator", "observables"),
                            ("IntegratedNavigator", "gps_observables")):
-        sys_ = built.diagram.GetSubsystemByName(consumer)
-        src = built.diagram.connection_map()[(sys_, sys_.GetInputPort(port).get_index())]
-        assert src[0].get_name() == "GpsFaultInjector"
-    src = built.diagram.connection_map()[(inj, inj.GetInputPort("observables").get_index())]
-    assert src[0].get_name() == "GpsReceiver"
+        source, _ = _source(built, built.systems[consumer], port)
+        assert source.get_name() == "GpsFaultInjector"
+    source, _ = _source(built, inj, "observables")
+    assert source.get_name() == "GpsReceiver"
 
 
 @pytest.mark.parametrize("navigation", sorted(NAVIGATION_SYSTEMS))
@@ -79,6 +108,33 @@ def test_closed_loop_systems_are_named_as_in_the_design(vv01, navigation):
                                     "flight_log", "tvc_log", "guidance_log",
                                     *NAVIGATION_SYSTEMS[navigation], *GPS_SYSTEMS])
     assert built.plant.get_name() == "LaunchVehiclePlant"
+
+
+@pytest.mark.parametrize("navigation", sorted(NAVIGATION_SYSTEMS))
+def test_the_systems_are_grouped_in_truth_sensors_onboard_and_analysis(vv01, navigation):
+    """DESIGN section 4: the top level holds the four subdiagrams and the loggers; the plant
+    and the actuator are the truth, the measuring units the sensors, what reads only their
+    measurements (or, for perfect navigation, the truth) the onboard computer."""
+    s = copy.deepcopy(vv01)
+    s.navigation = navigation
+    built = build_diagram(s)
+    top = {system.get_name() for system in built.diagram.GetSystems()}
+    assert {"Truth", "Sensors", "Onboard", "Analysis"} <= top
+    assert all(name.endswith("_log") for name in top - {"Truth", "Sensors", "Onboard",
+                                                         "Analysis"})
+    groups = {name: {system.get_name() for system in d.GetSystems()}
+              for name, d in built.subdiagrams.items()}
+    assert {"LaunchVehiclePlant", "TvcActuator"} <= groups["Truth"]
+    assert {"GpsConstellation", "GpsReceiver"} <= groups["Sensors"]
+    assert {"Guidance", "Autopilot", "GpsNavigator", "GpsSolutionInL"} <= groups["Onboard"]
+    assert {"GpsErrorMonitor"} <= groups["Analysis"]
+    sensor = {"sins": "StrapdownImu", "gsp": "GyroStabilizedPlatform"}.get(navigation)
+    if sensor:
+        assert sensor in groups["Sensors"]
+    navigator = NAVIGATION_SYSTEMS[navigation][-3 if sensor else 0]
+    assert navigator in groups["Onboard"]
+    source, port = _source(built, built.systems["Guidance"], "nav_solution")
+    assert (source.get_name(), port) == (navigator, "nav_solution")
 
 
 def test_kinematic_systems_are_named_as_in_the_design(vv01):

@@ -33,7 +33,7 @@ from lvnav.navigation.gps_pvt import (
 )
 from lvnav.sensors.gps import read_navigation_file
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas
-from lvnav.sensors.gps.receiver_model import ReceiverModel, ReceiverParameters
+from lvnav.sensors.gps.receiver_model import ReceiverConfig, ReceiverModel
 from lvnav.sensors.gps.visibility import dilution_of_precision
 from lvnav.sensors.gps_constellation import GpsConstellationModel
 
@@ -41,7 +41,7 @@ KOUROU = (math.radians(5.236), math.radians(-52.775), 20.0)
 EPOCH = (1590, 388800.0)  # 2010-07-01 12:00 GPST
 R_EN = R_EN_enu(*KOUROU[:2])
 R_EB_NOSE_UP = R_EN @ np.column_stack([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
-NO_ERRORS = ReceiverParameters(ionosphere=False, troposphere=False, multipath_enabled=False,
+NO_ERRORS = ReceiverConfig(ionosphere=False, troposphere=False, multipath_enabled=False,
                                noise=False)
 NOISE_ONLY = dataclasses.replace(NO_ERRORS, noise=True)
 
@@ -322,7 +322,7 @@ def climbing_receivers():
     t = np.arange(n, dtype=float)
     v = R_EN @ np.array([300.0, 200.0, 400.0])
     p = geodetic_to_ecef(KOUROU[0], KOUROU[1], 10e3) + t[:, None] * v
-    params = dataclasses.replace(ReceiverParameters(), multipath_enabled=False)
+    params = dataclasses.replace(ReceiverConfig(), multipath_enabled=False)
     runs = []
     for seed in range(40):
         sky = GpsConstellationModel(nav, *EPOCH, exclude_prns=(1,),

@@ -41,8 +41,8 @@ from lvnav.sensors.gps.receiver_model import (
     TCXO,
     AntennaPattern,
     MultipathParameters,
+    ReceiverConfig,
     ReceiverModel,
-    ReceiverParameters,
     TrackingLoops,
     clock_process_noise,
     code_noise_sigma_m,
@@ -134,7 +134,7 @@ def test_nominal_constellation_source():
     assert np.linalg.norm(s.p_E, axis=1) == pytest.approx(np.full(24, 26559.7e3), rel=1e-12)
     assert np.all(s.clock_s == 0.0) and np.all(s.clock_drift == 0.0)
     rx, R_EB = _pad()
-    model = ReceiverModel(ReceiverParameters(), np.random.default_rng(0), KOUROU[2])
+    model = ReceiverModel(ReceiverConfig(), np.random.default_rng(0), KOUROU[2])
     obs, _, _ = model.epoch(model.initial_state(), 30.0, rx, np.zeros(3), R_EB, s)
     assert len(obs) >= 5 and obs.ion_alpha is not None
 
@@ -353,7 +353,7 @@ def test_pseudorange_composition(nav):
     m = GpsConstellationModel(nav, *EPOCH, exclude_prns=(1,), rng=np.random.default_rng(1))
     rx, R_EB = _pad()
     s = m.satellites_at(0.0)
-    base = ReceiverParameters(ionosphere=False, troposphere=False, multipath_enabled=False,
+    base = ReceiverConfig(ionosphere=False, troposphere=False, multipath_enabled=False,
                               noise=False)
     terms = {"ionosphere_m": dict(ionosphere=True), "troposphere_m": dict(troposphere=True),
              "multipath_m": dict(multipath_enabled=True), "noise_m": dict(noise=True),
@@ -379,7 +379,7 @@ def test_delays_vanish_with_altitude(clean):
     and multipath has faded."""
     p = geodetic_to_ecef(KOUROU[0], KOUROU[1], 1450e3)
     R_EB = R_EN_enu(*KOUROU[:2]) @ R_NB_NOSE_UP
-    model = ReceiverModel(ReceiverParameters(noise=False), np.random.default_rng(2), KOUROU[2])
+    model = ReceiverModel(ReceiverConfig(noise=False), np.random.default_rng(2), KOUROU[2])
     _, _, ep = model.epoch(model.initial_state(), 0.0, p, np.zeros(3), R_EB,
                            clean.satellites_at(0.0))
     assert ep.tracked.sum() >= 6
@@ -393,7 +393,7 @@ def test_receiver_clock_in_the_measurements(clean):
     geometry are c dt_r + c dt_s(transmit) and the rate residuals c ddt_r - c ddt_s; the clock
     evolves by the exact discretization between epochs."""
     rx, R_EB = _pad()
-    params = ReceiverParameters(ionosphere=False, troposphere=False, multipath_enabled=False,
+    params = ReceiverConfig(ionosphere=False, troposphere=False, multipath_enabled=False,
                                 noise=False)
     model = ReceiverModel(params, np.random.default_rng(8), KOUROU[2])
     x = model.initial_state()
@@ -443,7 +443,7 @@ def _diagram(nav, seed, period=1.0, params=None, mode="kf"):
     con = b.AddNamedSystem("gps_constellation", GpsConstellation(
         nav, *EPOCH, element_rng(seed, "gps_constellation"), exclude_prns=(1,)))
     rx = b.AddNamedSystem("gps_receiver", GpsReceiver(
-        params or ReceiverParameters(), frame, element_rng(seed, "gps_receiver"),
+        params or ReceiverConfig(), frame, element_rng(seed, "gps_receiver"),
         period_s=period))
     nv = b.AddNamedSystem("gps_navigator", GpsNavigator(mode, period_s=period))
     b.Connect(truth.get_output_port(), rx.GetInputPort("truth_state"))
@@ -500,7 +500,7 @@ def test_system_equals_plain_model(nav):
     instant is the epoch of that same instant (the unrestricted-before-discrete order)."""
     obs, sols, (diagram, truth, con, rx, nv) = _run(nav, 3, 4.0)
     frame = _frame()
-    model = ReceiverModel(ReceiverParameters(), element_rng(3, "gps_receiver"), KOUROU[2])
+    model = ReceiverModel(ReceiverConfig(), element_rng(3, "gps_receiver"), KOUROU[2])
     x = model.initial_state()
     ctx = truth.CreateDefaultContext()
     for k, o in enumerate(obs):

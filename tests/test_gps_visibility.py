@@ -24,7 +24,7 @@ from lvnav.frames import (
     quat_to_rotmat,
 )
 from lvnav.sensors.gps import read_navigation_file
-from lvnav.sensors.gps.receiver_model import AntennaPattern, ReceiverModel, ReceiverParameters
+from lvnav.sensors.gps.receiver_model import AntennaPattern, ReceiverConfig, ReceiverModel
 from lvnav.sensors.gps.visibility import (
     VisibilityParameters,
     antenna_elevation,
@@ -269,10 +269,9 @@ def _ray_min_heights(p_rx, p_sats, n=2001):
 def wide_antenna():
     """A nearly omnidirectional antenna that tracks far below the local horizon, so that the
     Earth-clearance test is what decides."""
-    vis = VisibilityParameters(antenna_mask_rad=math.radians(-80.0), n_channels=24,
-                               min_cn0_dbhz=30.0)
     antenna = AntennaPattern(loss_at_90deg_db=3.0, max_loss_db=6.0)
-    return ReceiverParameters(visibility=vis, antenna=antenna)
+    return ReceiverConfig(antenna_mask_deg=-80.0, channels=24, min_cn0_dbhz=30.0,
+                          antenna=antenna)
 
 
 def test_no_earth_hidden_satellite_is_ever_tracked(constellation, wide_antenna):
@@ -286,7 +285,7 @@ def test_no_earth_hidden_satellite_is_ever_tracked(constellation, wide_antenna):
     model = ReceiverModel(wide_antenna, np.random.default_rng(0), KOUROU[2])
     x = model.initial_state()
     hidden_candidates = tracked_below_horizon = 0
-    g = wide_antenna.visibility.grazing_height_m
+    g = wide_antenna.grazing_height_m
     for k, tk in enumerate(t):
         sats = constellation.satellites_at(float(tk))
         obs, x, ep = model.epoch(x, float(tk), p[k], np.zeros(3), R[k], sats)
@@ -309,11 +308,11 @@ def test_visibility_along_trajectory(constellation, wide_antenna):
     tracked satellites and equal to the unit-weight PDOP of the tracked lines of sight."""
     t = np.arange(0.0, 601.0, 20.0)
     p, R = ascent(t)
-    for params in (ReceiverParameters(), wide_antenna):
+    for params in (ReceiverConfig(), wide_antenna):
         vt = visibility_along_trajectory(t, p, R, constellation.satellites_at, params)
         assert vt.visible.shape == (t.size, constellation.prn.size)
         assert np.all(vt.n_tracked <= vt.n_visible)
-        assert np.all(vt.n_tracked <= params.visibility.n_channels)
+        assert np.all(vt.n_tracked <= params.channels)
         assert np.array_equal(np.isfinite(vt.pdop), vt.n_tracked >= 4)
         assert np.all(vt.pdop[vt.n_tracked >= 4] >= 1.0)
         assert vt.height_m[-1] == pytest.approx(400e3, abs=20e3)

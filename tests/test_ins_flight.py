@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 from conftest import REFERENCE
 
-from lvnav.diagram import build_diagram, launch_frame
+from lvnav.builder import launch_frame
+from lvnav.diagram import build_diagram
 from lvnav.earth import OMEGA_E_RAD_S
 from lvnav.frames import rotmat_from_pitch_yaw_roll
 from lvnav.navigation.alignment import attitude_error_L
@@ -94,7 +95,7 @@ def test_the_wired_alignment_turns_the_azimuth_by_an_east_gyro_bias_over_the_ear
                                 "ins.strapdown_gyro.g_sensitivity_deg_h_per_g=0"])
     b_B = built.systems["StrapdownImu"].errors.bias_gyro_S  # S = B
     R_LB = rotmat_from_pitch_yaw_roll(math.pi / 2, 0.0, 0.0)  # the truth on the pad
-    frame, _ = launch_frame(built.scenario)
+    frame, _ = launch_frame(built.scenario.launch)
     east_L = frame.v_L_from_I(np.cross([0.0, 0.0, 1.0], frame.p_IL_I))
     east_L /= np.linalg.norm(east_L)
     north_L = np.cross([0.0, 1.0, 0.0], east_L)  # Y_L is the pad's up at lift-off

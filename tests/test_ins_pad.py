@@ -17,10 +17,10 @@ from pydrake.systems.framework import DiagramBuilder
 from scipy.optimize import minimize_scalar
 
 from lvnav import messages as msg
-from lvnav.diagram import (
-    _hold,
+from lvnav.builder import (
     add_navigation_error_monitor,
     add_plant,
+    add_zero_input,
     launch_frame,
     onboard_model,
     plant_parameters,
@@ -50,21 +50,22 @@ def _stationary_ins(imu_hz: float):
                                   "ins.onboard_model=truth", "simulation.log_period_s=10",
                                   f"rates.imu_hz={imu_hz}"])
     builder = DiagramBuilder()
-    params = plant_parameters(s)
-    frame, _ = launch_frame(s)
+    params = plant_parameters(s.vehicle, s.environment, s.dispersions, s.launch,
+                              s.simulation.plant_mode, s.seed)
+    frame, _ = launch_frame(s.launch)
     plant = add_plant(builder, params)
     for name, layout, port in (("no_tvc", msg.TVC_DEFLECTION, "tvc_deflection"),
                                ("no_roll", msg.ROLL_TORQUE, "roll_torque"),
                                ("no_racs", msg.ATTITUDE_TORQUE, "racs_torque"),
                                ("no_engine", msg.ENGINE_COMMAND, "engine_command"),
                                ("no_attitude", msg.ATTITUDE_COMMAND, "attitude_command")):
-        _hold(builder, name, layout, plant.GetInputPort(port))
+        add_zero_input(builder, name, layout, plant.GetInputPort(port))
     start = -PAD_HOLD_S
     period = 1.0 / imu_hz
     imu = builder.AddSystem(StrapdownImu(AccelerometerGrade.errors_off(),
                                          GyroGrade.errors_off(), period,
                                          element_rng(s.seed, "strapdown_imu"), start))
-    onboard = onboard_model(s, frame)
+    onboard = onboard_model(s.ins, s.environment.gravity_zonal_degree, frame)
     R_LB = onboard.R_L_Lt(start) @ rotmat_from_pitch_yaw_roll(math.pi / 2, 0.0, 0.0)
     q_true = rotmat_to_quat(R_LB)
     # the tilt about the pad's horizontal Z axis at the start (Lt carried to the start, in L)
@@ -75,8 +76,10 @@ def _stationary_ins(imu_hz: float):
                                                       vertical_aiding_until_s=0.0))
     builder.Connect(plant.GetOutputPort("sensed_integrals"), imu.GetInputPort("sensed_integrals"))
     builder.Connect(imu.GetOutputPort("measurement"), nav.GetInputPort("imu_measurement"))
-    monitor = add_navigation_error_monitor(builder, s, plant, nav.GetOutputPort("nav_solution"),
-                                           frame)  # every 10 s (the log period), lag 0.5 / imu_hz
+    monitor = add_navigation_error_monitor(  # every 10 s (the log period), lag 0.5 / imu_hz
+        builder, frame, s.simulation.log_period_s, start, 0.5 / imu_hz,
+        truth_state=plant.GetOutputPort("truth_state"),
+        nav_solution=nav.GetOutputPort("nav_solution"))
     diagram = builder.Build()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()

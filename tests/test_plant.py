@@ -14,9 +14,14 @@ import pytest
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
 from lvnav import messages as msg
-from lvnav.diagram import plant_parameters
+from lvnav.builder import plant_parameters
 from lvnav.earth import G0_M_S2, GM_M3_S2
 from lvnav.vehicle.plant import STATE, LaunchVehiclePlant
+
+
+def _params(s):
+    return plant_parameters(s.vehicle, s.environment, s.dispersions, s.launch,
+                            s.simulation.plant_mode, s.seed)
 
 
 def _fixed_inputs(plant, context, engine=0.0, tvc=(0.0, 0.0), roll=0.0, attitude=None):
@@ -54,12 +59,12 @@ def _simulator(plant, context_setup, integrator="runge_kutta5", accuracy=1e-12, 
 def _six_dof(vv01, **changes):
     s = copy.deepcopy(vv01)
     s.simulation.plant_mode = "six_dof"
-    params = plant_parameters(s)
+    params = _params(s)
     return dataclasses.replace(params, **changes) if changes else params
 
 
 def test_ports_and_state_sizes(vv01):
-    plant = LaunchVehiclePlant(plant_parameters(vv01))
+    plant = LaunchVehiclePlant(_params(vv01))
     inputs = [plant.get_input_port(i).get_name() for i in range(plant.num_input_ports())]
     outputs = [plant.get_output_port(i).get_name() for i in range(plant.num_output_ports())]
     assert inputs == ["tvc_deflection", "roll_torque", "racs_torque", "engine_command",
@@ -202,7 +207,7 @@ def _rotmat(q):
 def test_kinematic_mode_attitude_follows_the_command(vv01):
     s = copy.deepcopy(vv01)
     s.simulation.plant_mode = "kinematic"
-    params = plant_parameters(s)
+    params = _params(s)
     plant = LaunchVehiclePlant(params)
     ctx = plant.CreateDefaultContext()
     ctx.SetTime(20.0)
@@ -219,7 +224,7 @@ def test_kinematic_mode_attitude_follows_the_command(vv01):
 
 def test_exit_pressure_reduces_sea_level_thrust(vv01):
     """At lift-off the delivered thrust is the vacuum thrust less p0 * A_exit."""
-    params = plant_parameters(vv01)
+    params = _params(vv01)
     plant = LaunchVehiclePlant(params)
     ctx = plant.CreateDefaultContext()
     ctx.SetTime(0.0)
@@ -234,15 +239,15 @@ def test_exit_pressure_reduces_sea_level_thrust(vv01):
 def test_pad_hold_keeps_the_vehicle_fixed_to_the_earth(vv01):
     """Before lift-off the vehicle rides the rotating Earth: its Earth-fixed position does not
     move, its rate is Earth's rate and it senses the plumb-line gravity (about 9.78 m/s^2 up)."""
-    from lvnav.diagram import launch_frame
+    from lvnav.builder import launch_frame
     from lvnav.earth import OMEGA_E_RAD_S, gravity_plus_centrifugal_E
 
     s = copy.deepcopy(vv01)
     s.launch.pad_hold_s = 30.0
     s.simulation.plant_mode = "six_dof"
-    params = plant_parameters(s)
+    params = _params(s)
     plant = LaunchVehiclePlant(params)
-    frame, _ = launch_frame(s)
+    frame, _ = launch_frame(s.launch)
 
     def setup(ctx):
         ctx.SetTime(-30.0)

@@ -4,6 +4,7 @@ command-line style overrides, units in field names, pickling and the YAML round 
 import copy
 import dataclasses
 import pickle
+import types
 import typing
 
 import pytest
@@ -321,7 +322,8 @@ def test_bad_seed_argument(seed):
 
 UNIT_SUFFIXES = ("_m", "_s", "_kg", "_deg", "_hz", "_N", "_m2", "_m_s", "_deg_s", "_km", "_Pa",
                  "_ug", "_ppm", "_arcsec", "_deg_h", "_per_sqrt_h", "_per_g", "_per_g2",
-                 "_kPa", "_K", "_rad", "_rad_s", "_m_s2", "_per_s", "_per_s2", "_N_m")
+                 "_kPa", "_K", "_rad", "_rad_s", "_m_s2", "_per_s", "_per_s2", "_N_m", "_dbhz",
+                 "_db", "_chips", "_m2_s3")
 
 # Float fields that are dimensionless (their meaning, and units where any, in their comment).
 DIMENSIONLESS = {
@@ -337,12 +339,25 @@ DIMENSIONLESS = {
     ("Simulation", "accuracy"),
     ("AutopilotConfig", "tvc_damping"),
     ("AutopilotConfig", "racs_damping"),
+    ("GpsConfig", "initial_clock_drift_sigma"),  # s/s
+    ("GpsConfig", "ionosphere_model_error_sigma"),  # relative errors of the delay models
+    ("GpsConfig", "troposphere_model_error_sigma"),
+    ("TrackingLoops", "fll_factor"),
+    ("FilterConfig", "gate_probability"),
+    ("FilterConfig", "loose_r_factor"),
+    ("FilterConfig", "aggressive_r_factor"),
+    ("FilterConfig", "iono_scale_sigma"),  # relative
+    ("FilterConfig", "fix_white_fraction"),
+    ("FilterConfig", "g_sensitivity_sigma"),  # (rad/s)/(m/s^2), the navigator's keyword's name
+    ("FilterConfig", "drift_rate_psd"),  # (rad/s)^2/s, the navigator's keyword's name
+    ("GpsReceiverFilterConfig", "iono_model_sigma"),  # relative errors of the delay models
+    ("GpsReceiverFilterConfig", "tropo_model_sigma"),
 }
 
 
 def _is_float_type(t) -> bool:
-    while typing.get_origin(t) is list:
-        (t,) = typing.get_args(t)
+    while typing.get_origin(t) in (list, typing.Union, types.UnionType):
+        t = next(a for a in typing.get_args(t) if a is not type(None))
     return t is float
 
 

@@ -7,8 +7,8 @@ m (3 r^2 + l^2) / 12); the parallel axis theorem; the ESA lift-off mass of Vega 
 
 import pytest
 
-from lvnav.scenario import Fairing, Payload, Stage, Vehicle
 from lvnav.vehicle.stack import StackModel
+from lvnav.vehicle.vehicle_config import Fairing, Payload, Stage, Vehicle
 
 
 def _stage(name, dry, prop, top, length, diameter, pivot=0.0, kind="solid"):

@@ -43,6 +43,10 @@ def _events(timeline):
     return {e.name: e.t_s for e in timeline.events()}
 
 
+def _draw(scenario):
+    return VehicleErrors.draw(len(scenario.vehicle.stages), scenario.dispersions, scenario.seed)
+
+
 def _with_dispersions(vv01, **changes):
     s = copy.deepcopy(vv01)
     s.dispersions.enabled = True
@@ -151,7 +155,7 @@ def test_errors_nominal_when_dispersions_off(vv01):
     """Reference: module docstring, zero errors when the dispersions are off."""
     assert not vv01.dispersions.enabled
     n = len(vv01.vehicle.stages)
-    e = VehicleErrors.draw(vv01)
+    e = _draw(vv01)
     assert e == VehicleErrors.nominal(n)
     assert e.thrust_error == (0.0,) * n
     assert e.cg_offset_m == (0.0, 0.0)
@@ -160,11 +164,11 @@ def test_errors_nominal_when_dispersions_off(vv01):
 def test_errors_same_seed_identical_different_seed_different(vv01):
     """Reference: DESIGN section 7, one seed fixes a run."""
     s = _with_dispersions(vv01)
-    a, b = VehicleErrors.draw(s), VehicleErrors.draw(copy.deepcopy(s))
+    a, b = _draw(s), _draw(copy.deepcopy(s))
     assert a == b
     assert a != VehicleErrors.nominal(len(s.vehicle.stages))
     s.seed = 2
-    c = VehicleErrors.draw(s)
+    c = _draw(s)
     assert c.thrust_error != a.thrust_error
     assert c.misalignment_rad != a.misalignment_rad
     assert c.offset_m != a.offset_m
@@ -179,7 +183,7 @@ def test_errors_sample_statistics(vv01):
     draws = []
     for seed in range(400):
         s.seed = seed
-        draws.append(VehicleErrors.draw(s))
+        draws.append(_draw(s))
     thrust = np.array([e.thrust_error for e in draws])  # (400, n)
     mis = np.array([e.misalignment_rad for e in draws])  # (400, n, 2)
     off = np.array([e.offset_m for e in draws])
@@ -196,13 +200,13 @@ def test_thrust_draws_independent_of_other_elements(vv01):
     """Reference: DESIGN section 7, each element has its own named generator, so changing
     another element's setting (density, assembly) leaves the thrust draws unchanged, and
     changing the thrust sigma leaves the assembly draw unchanged."""
-    base = VehicleErrors.draw(_with_dispersions(vv01))
+    base = _draw(_with_dispersions(vv01))
     for change in ({"density_sigma": 0.2}, {"cg_offset_sigma_m": 0.05},
                    {"wind_speed_sigma": 0.0}, {"density_correlation_length_m": 100.0}):
-        other = VehicleErrors.draw(_with_dispersions(vv01, **change))
+        other = _draw(_with_dispersions(vv01, **change))
         assert other.thrust_error == base.thrust_error, change
         assert other.misalignment_rad == base.misalignment_rad, change
         assert other.offset_m == base.offset_m, change
-    louder = VehicleErrors.draw(_with_dispersions(vv01, thrust_magnitude_sigma=0.05))
+    louder = _draw(_with_dispersions(vv01, thrust_magnitude_sigma=0.05))
     assert louder.cg_offset_m == base.cg_offset_m
     assert louder.thrust_error == pytest.approx([5.0 * x for x in base.thrust_error], rel=1e-12)

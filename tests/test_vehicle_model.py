@@ -9,7 +9,7 @@ from lvnav.control.vehicle_model import NominalVehicle
 
 @pytest.fixture(scope="module")
 def veh(vv01):
-    return NominalVehicle.from_scenario(vv01)
+    return NominalVehicle.from_vehicle(vv01.vehicle)
 
 
 def test_lift_off_mass_is_the_whole_loaded_stack(veh, vv01):

@@ -1,10 +1,8 @@
 """Attitude stabilization: TVC for pitch and yaw of the solid stages, RACS for roll and for the
 whole attitude during coasts and the 4th stage (paper, Conclusion 1.7)."""
 
-from __future__ import annotations
-
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -17,16 +15,23 @@ from lvnav.earth import OMEGA_E_RAD_S
 from lvnav.frames import LaunchFrame, geodetic_from_xyz, quat_conjugate, quat_multiply
 
 
-@dataclass(frozen=True)
-class AutopilotGains:
-    """Closed-loop design of each channel: natural frequency and damping of the attitude loop."""
+@dataclass
+class AutopilotConfig:
+    """The autopilot's design (``autopilot`` in a scenario): natural frequency and damping of
+    each channel's attitude loop, the RACS's limits, and the TVC servo's lag.
 
-    tvc_natural_frequency_rad_s: tuple[float, ...]  # per solid stage
-    tvc_damping: float
-    racs_natural_frequency_rad_s: float
-    racs_damping: float
-    racs_max_torque_N_m: float
-    racs_max_rate_rad_s: float  # slew-rate limit of RACS manoeuvres
+    ``tvc_time_constant_s`` is the actuator's (:class:`lvnav.control.tvc.TvcActuator`), kept in
+    this section where the scenario files have always given it.
+    """
+
+    # per solid stage, bottom to top
+    tvc_natural_frequency_rad_s: list[float] = field(default_factory=lambda: [2.0, 2.5, 2.5])
+    tvc_damping: float = 0.7
+    racs_natural_frequency_rad_s: float = 0.6
+    racs_damping: float = 0.8
+    racs_max_torque_N_m: float = 300.0
+    racs_max_rate_deg_s: float = 3.0  # slew-rate limit of RACS manoeuvres
+    tvc_time_constant_s: float = 0.03  # the nozzle servo's first-order lag
 
 
 def attitude_error(q_LB_cmd: np.ndarray, q_LB: np.ndarray) -> np.ndarray:
@@ -91,10 +96,11 @@ class Autopilot(LeafSystem):
     Outputs are discrete states (no feedthrough), one sample of computation delay.
     """
 
-    def __init__(self, gains: AutopilotGains, vehicle: NominalVehicle, frame: LaunchFrame,
+    def __init__(self, config: AutopilotConfig, vehicle: NominalVehicle, frame: LaunchFrame,
                  period_s: float, start_time_s: float):
         super().__init__()
-        self._g = gains
+        self._g = config
+        self._racs_max_rate_rad_s = math.radians(config.racs_max_rate_deg_s)
         self._veh = vehicle
         self._R_IL = np.array(frame.R_IL)
         self._p_IL = np.array(frame.p_IL_I)
@@ -162,7 +168,7 @@ class Autopilot(LeafSystem):
                 else:
                     ixx, iyy = self._ixx_top, self._iyy_top
                 alpha = desired_acceleration(theta, w_err, g.racs_natural_frequency_rad_s,
-                                             g.racs_damping, max_rate=g.racs_max_rate_rad_s)
+                                             g.racs_damping, max_rate=self._racs_max_rate_rad_s)
                 if cmd[msg.GUIDANCE_COMMAND.index("throttle")] > 0.5:
                     # the upper stage burns: integral action removes the steady pointing error
                     # that the thrust line's misalignment and offset torque would leave

@@ -16,8 +16,6 @@ At the 3rd stage's burnout (detected from the navigated acceleration) the softwa
 commands in inertial space and engine on/off at the planned times.
 """
 
-from __future__ import annotations
-
 import enum
 import math
 from dataclasses import dataclass, replace
@@ -89,21 +87,38 @@ class Programme:
         return out[0], out[1], u
 
 
+@dataclass
+class GuidanceConfig:
+    """Guidance of stages 2-3 and the 4th stage's injection, the six_dof mode (``guidance`` in
+    a scenario)."""
+
+    algorithm: str = "terminal"  # "terminal" (re-solved linear tangent) or "trajectory"
+    terminal_altitude_km: float = 400.0  # the 3rd stage's terminal point: burnout altitude ...
+    terminal_flight_path_angle_deg: float = 0.0  # ... and flight-path angle
+    major_cycle_s: float = 1.0  # re-solve period of the terminal steering
+    freeze_before_burnout_s: float = 8.0  # steering frozen this long before burnout
+    tracking_position_gain_per_s2: float = 0.004  # traditional algorithm's feedback gains
+    tracking_velocity_gain_per_s: float = 0.1
+    onboard_gravity_zonal_degree: int = 2  # the onboard model's gravity (2: J2)
+    max_command_rate_deg_s: float = 5.0  # the commanded attitude turns no faster
+
+
 @dataclass(frozen=True)
-class GuidanceSettings:
-    algorithm: str  # "terminal" or "trajectory"
-    target: TerminalTarget
-    target_perigee_radius_m: float
-    target_apogee_radius_m: float
-    target_inclination_rad: float
-    major_cycle_s: float  # re-solve period of the terminal steering
-    freeze_before_burnout_s: float
-    tracking_position_gain: float  # 1/s^2, traditional algorithm
-    tracking_velocity_gain: float  # 1/s
-    upper_stage_ignition_delay_s: float  # burn 1 after the detected separation
-    max_slew_rate_rad_s: float  # the RACS slew rate, for the turn before burn 1
-    max_command_rate_rad_s: float  # the commanded attitude turns no faster than this
-    n_zonal: int  # onboard gravity model
+class GuidanceTargets:
+    """What guidance steers to, in SI: derived from the scenario's ``guidance`` and
+    ``target_orbit`` sections and the launch frame (:func:`lvnav.builder.guidance_targets`).
+
+    Attributes:
+        terminal: the 3rd stage's terminal point (burnout radius, flight-path angle) and the
+            target orbit's plane.
+        perigee_radius_m, apogee_radius_m, inclination_rad: the orbit the 4th stage injects
+            into.
+    """
+
+    terminal: TerminalTarget
+    perigee_radius_m: float
+    apogee_radius_m: float
+    inclination_rad: float
 
 
 @dataclass(frozen=True)
@@ -153,10 +168,30 @@ class Guidance(LeafSystem):
     the stage has burnt; the plan is solved within one guidance cycle.
     """
 
-    def __init__(self, settings: GuidanceSettings, vehicle: NominalVehicle,
-                 programme: Programme, frame: LaunchFrame, period_s: float, offset_s: float):
+    def __init__(self, config: GuidanceConfig, targets: GuidanceTargets,
+                 vehicle: NominalVehicle, programme: Programme, frame: LaunchFrame,
+                 period_s: float, offset_s: float, *, upper_stage_ignition_delay_s: float,
+                 max_slew_rate_rad_s: float):
+        """
+        Args:
+            config: the guidance settings.
+            targets: the terminal point and the target orbit.
+            vehicle: the nominal vehicle (thrust, mass, staging times).
+            programme: stage 1's attitude programme (and the nominal trajectory for
+                ``trajectory``).
+            frame: the launch frame L.
+            period_s, offset_s: the guidance cycle and its first instant, s.
+            upper_stage_ignition_delay_s: burn 1 at the earliest this long after the detected
+                burnout of the 3rd stage, s.
+            max_slew_rate_rad_s: the RACS slew rate, for the turn before burn 1.
+        """
         super().__init__()
-        self._s = settings
+        self._config = config
+        self._targets = targets
+        self._n_zonal = config.onboard_gravity_zonal_degree
+        self._max_command_rate_rad_s = math.radians(config.max_command_rate_deg_s)
+        self._ignition_delay_s = upper_stage_ignition_delay_s
+        self._max_slew_rate_rad_s = max_slew_rate_rad_s
         self._veh = vehicle
         self._prog = programme
         self._frame = frame
@@ -223,13 +258,13 @@ class Guidance(LeafSystem):
         accel = 0.0
         if mem.last_v_I is not None and t > mem.last_t_s:
             dv = (v_I - mem.last_v_I) / (t - mem.last_t_s)
-            accel = float(np.linalg.norm(dv - gravitation(p_I, self._s.n_zonal)))
+            accel = float(np.linalg.norm(dv - gravitation(p_I, self._n_zonal)))
         mem = replace(mem, last_v_I=v_I, last_t_s=t)
 
         if mem.phase == Phase.PROGRAMME:
             q_cmd = self._prog.attitude(t)
             if t >= self._closed_loop_start:
-                frame = SteeringFrame.at(p_I, self._s.target.plane_normal_I, t)
+                frame = SteeringFrame.at(p_I, self._targets.terminal.plane_normal_I, t)
                 R_IB = self._R_IL @ _rotmat(nav.q_LB)
                 params = params_from_direction(R_IB[:, 0], frame)
                 mem = replace(mem, phase=Phase.STEERING, frame=frame, params=params)
@@ -242,15 +277,15 @@ class Guidance(LeafSystem):
                 # burn 1 after the ignition delay, or later if the stack needs longer to turn
                 # to the burn's attitude at the RACS slew rate (with 10 s to settle)
                 R_IB = self._R_IL @ _rotmat(nav.q_LB)
-                t_burn1 = t + self._s.upper_stage_ignition_delay_s
+                t_burn1 = t + self._ignition_delay_s
                 for _ in range(2):
                     plan = plan_injection(p_I, v_I, t, t_burn1, self._upper,
-                                          self._s.target_perigee_radius_m,
-                                          self._s.target_apogee_radius_m,
-                                          self._s.target_inclination_rad, self._s.n_zonal)
+                                          self._targets.perigee_radius_m,
+                                          self._targets.apogee_radius_m,
+                                          self._targets.inclination_rad, self._n_zonal)
                     d1 = plan.burns[0].direction_I
                     turn = math.acos(float(np.clip(R_IB[:, 0] @ d1, -1.0, 1.0)))
-                    ready = t + turn / self._s.max_slew_rate_rad_s + 10.0
+                    ready = t + turn / self._max_slew_rate_rad_s + 10.0
                     if ready <= t_burn1:
                         break
                     t_burn1 = ready
@@ -261,7 +296,7 @@ class Guidance(LeafSystem):
             q_cmd = -q_cmd
         # shape the command: turn at most max_command_rate per cycle
         turn = rotation_vector_from_quat(quat_multiply(quat_conjugate(q_old), q_cmd))
-        limit = self._s.max_command_rate_rad_s * self._period
+        limit = self._max_command_rate_rad_s * self._period
         if np.linalg.norm(turn) > limit:
             turn *= limit / np.linalg.norm(turn)
             q_cmd = quat_multiply(q_old, quat_from_rotation_vector(turn))
@@ -274,18 +309,19 @@ class Guidance(LeafSystem):
         state.get_mutable_abstract_state(int(self._mem)).set_value(mem)
 
     def _steer(self, t, p_I, v_I, mem: _Memory, q_old):
-        s = self._s
+        c = self._config
+        target = self._targets.terminal
         tf = self._burnout_s
-        if s.algorithm == "terminal":
+        if c.algorithm == "terminal":
             params = mem.params
-            if mem.phase == Phase.STEERING and t - mem.last_solve_s >= s.major_cycle_s - 1e-9:
-                if tf - t > s.freeze_before_burnout_s:
+            if mem.phase == Phase.STEERING and t - mem.last_solve_s >= c.major_cycle_s - 1e-9:
+                if tf - t > c.freeze_before_burnout_s:
                     if not np.isfinite(mem.residual):
-                        params, norm = solve(p_I, v_I, t, tf, params, mem.frame, s.target,
+                        params, norm = solve(p_I, v_I, t, tf, params, mem.frame, target,
                                              self._thrust_acceleration)
                     else:
                         params, norm = newton_step(p_I, v_I, t, tf, params, mem.frame,
-                                                   s.target, self._thrust_acceleration)
+                                                   target, self._thrust_acceleration)
                     mem = replace(mem, params=params, last_solve_s=t, residual=norm)
                 else:
                     mem = replace(mem, phase=Phase.TERMINAL_HOLD)
@@ -293,7 +329,7 @@ class Guidance(LeafSystem):
         else:
             p_n, v_n, u_n = self._prog.nominal(t)
             dp, dv = p_I - p_n, v_I - v_n
-            corr = -(s.tracking_position_gain * dp + s.tracking_velocity_gain * dv)
+            corr = -(c.tracking_position_gain_per_s2 * dp + c.tracking_velocity_gain_per_s * dv)
             corr -= (corr @ u_n) * u_n  # steer across the thrust direction only
             a_T = max(self._veh.thrust_at(t) / self._veh.mass_at(t), 1.0)
             tilt = corr / a_T

@@ -5,9 +5,8 @@ axis along the velocity relative to the rotating Earth in the atmosphere, blendi
 inertial velocity above it; the liquid upper stage burns on a fixed schedule.
 """
 
-from __future__ import annotations
-
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -24,10 +23,25 @@ from lvnav.frames import (
     rotmat_from_pitch_yaw_roll,
     rotmat_to_quat,
 )
-from lvnav.scenario import OpenLoopProgram
 
 _BLEND_LOW_M = 40e3  # below: Earth-relative velocity (zero angle of attack in still air)
 _BLEND_HIGH_M = 80e3  # above: inertial velocity (prograde)
+
+
+@dataclass
+class OpenLoopProgram:
+    """The open-loop attitude programme flown in the plant's kinematic mode (``open_loop`` in a
+    scenario).
+
+    Vertical rise, a pitch-over towards the launch azimuth, then zero angle of attack relative to
+    the rotating Earth (a gravity turn); in vacuum the vehicle holds its Earth-relative velocity
+    direction. The upper stage burns on the schedule given here.
+    """
+
+    vertical_rise_s: float = 5.0
+    pitch_over_duration_s: float = 10.0
+    pitch_over_angle_deg: float = 3.0  # tilt of the body axis from vertical at the end
+    upper_stage_burns_s: list[list[float]] = field(default_factory=list)  # [start, duration]
 
 
 class OpenLoopAttitudeProgram(LeafSystem):
@@ -51,7 +65,7 @@ class OpenLoopAttitudeProgram(LeafSystem):
     Discrete state at the guidance rate: the two outputs (no direct feedthrough, so the loop
     plant -> programme -> plant has no algebraic loop).
 
-    Programme (``OpenLoopProgram`` of the scenario):
+    Programme (:class:`OpenLoopProgram`):
         - before lift-off: vertical, fixed to the rotating Earth;
         - 0 <= t < vertical_rise_s: vertical, fixed in the launch frame L;
         - then for pitch_over_duration_s: pitch falls linearly from 90 deg by

@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvnav.scenario import Scenario
 from lvnav.vehicle.aerodynamics import AeroModel
 from lvnav.vehicle.errors import VehicleErrors
 from lvnav.vehicle.propulsion import SolidMotor, liquid_mass_flow
 from lvnav.vehicle.stack import StackModel
 from lvnav.vehicle.timeline import Timeline
+from lvnav.vehicle.vehicle_config import Vehicle
 
 _DT_S = 0.1
 
@@ -49,8 +49,8 @@ class NominalVehicle:
     stack: StackModel
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> NominalVehicle:
-        v = scenario.vehicle
+    def from_vehicle(cls, v: Vehicle) -> NominalVehicle:
+        """The nominal schedules of the vehicle as designed (the scenario's ``vehicle``)."""
         nominal = VehicleErrors.nominal(len(v.stages))
         motors = tuple(
             SolidMotor.from_table(st.thrust_time_s, st.vacuum_thrust_N, st.propellant_mass_kg,

@@ -12,8 +12,9 @@ Units are SI, in the field names.
 """
 
 import math
-import typing
 from dataclasses import asdict, dataclass, field
+
+from lvnav.sensors.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 
 OSCILLATORS = ("tcxo", "ocxo")
 """The oscillators whose data-sheet Allan coefficients the filters know."""
@@ -65,6 +66,13 @@ class FilterConfig:
         drift_rate_psd: the platform's drift-rate random walk, (rad/s)^2/s; None: from the
             platform's data sheet (:func:`lvnav.navigation.integrated_platform.
             g_dependent_drift_psd`).
+        strapdown_accelerometer, strapdown_gyro, platform: the IMU and platform grades the
+            filter assumes (its process noise and initial bias sigmas, the pad alignment's
+            attitude sigmas; for the platform also the expected drift its algorithm
+            compensates); None: a copy of the data sheet the scenario names in ``ins``, even
+            with ``ins.errors_enabled: false`` (the truth's sensors are then error-free, the
+            filter's assumptions are not). A grade given here is a whole grade: the fields it
+            leaves out take the grade's defaults, not the ``ins`` values.
         receiver: the receiver's own PVT filter.
     """
 
@@ -80,18 +88,21 @@ class FilterConfig:
     rate_sigma_floor_m_s: float = 0.02
     correct_atmosphere: bool = True
     loose_r_factor: float = 1.0
-    aggressive_r_factor: typing.Optional[float] = None
+    aggressive_r_factor: float | None = None
     default_fix_sigma_m: float = 10.0
     default_fix_sigma_m_s: float = 0.5
     range_bias_channels: int = 12
     sis_sigma_m: float = 1.0
     sis_time_s: float = math.inf
     iono_scale_sigma: float = 0.5
-    fix_bias_sigma_m: typing.Optional[float] = None
+    fix_bias_sigma_m: float | None = None
     fix_bias_time_s: float = 400.0
     fix_white_fraction: float = 0.37
-    g_sensitivity_sigma: typing.Optional[float] = None
-    drift_rate_psd: typing.Optional[float] = None
+    g_sensitivity_sigma: float | None = None
+    drift_rate_psd: float | None = None
+    strapdown_accelerometer: AccelerometerGrade | None = None
+    strapdown_gyro: GyroGrade | None = None
+    platform: PlatformGrade | None = None
     receiver: GpsReceiverFilterConfig = field(default_factory=GpsReceiverFilterConfig)
 
     def options(self) -> dict:
@@ -99,7 +110,8 @@ class FilterConfig:
         d = asdict(self)
         for key in ("oscillator", "bias_model", "sigma_p0_m", "sigma_v0_m_s", "receiver",
                     "g_sensitivity_sigma", "drift_rate_psd", "default_fix_sigma_m",
-                    "default_fix_sigma_m_s"):
+                    "default_fix_sigma_m_s", "strapdown_accelerometer", "strapdown_gyro",
+                    "platform"):
             d.pop(key)
         d["default_fix_sigmas"] = (self.default_fix_sigma_m, self.default_fix_sigma_m_s)
         return d

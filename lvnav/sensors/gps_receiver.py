@@ -13,8 +13,8 @@ from lvnav.earth import OMEGA_E_RAD_S
 from lvnav.frames import LaunchFrame, R_z, quat_to_rotmat
 from lvnav.sensors.gps.receiver_model import (
     RECEIVER_STATE_SIZE,
+    ReceiverConfig,
     ReceiverModel,
-    ReceiverParameters,
 )
 
 _TS = msg.TRUTH_STATE
@@ -103,12 +103,12 @@ class GpsReceiver(LeafSystem):
     drift and receiver noise); Table 1 (the channels of the small receivers).
     """
 
-    def __init__(self, params: ReceiverParameters, frame: LaunchFrame | Callable[[float], float],
+    def __init__(self, config: ReceiverConfig, frame: LaunchFrame | Callable[[float], float],
                  rng: np.random.Generator, period_s: float = 1.0, offset_s: float = 0.0,
                  pad_height_m: float | None = None):
         """
         Args:
-            params: the receiver's parameters.
+            config: the receiver.
             frame: the launch frame (I to E at t through its sidereal angle) or a callable
                 t_s -> sidereal angle S (rad).
             rng: this receiver's generator (``lvnav.rng.element_rng(seed, "gps_receiver")``).
@@ -123,7 +123,7 @@ class GpsReceiver(LeafSystem):
         if pad_height_m is None:
             pad_height_m = frame.h_m if isinstance(frame, LaunchFrame) else 0.0
         self._frame = frame
-        self._model = ReceiverModel(params, rng, pad_height_m)
+        self._model = ReceiverModel(config, rng, pad_height_m)
         self._period_s = float(period_s)
         self._offset_s = float(offset_s)
         self._truth = self.DeclareVectorInputPort("truth_state", _TS.size)

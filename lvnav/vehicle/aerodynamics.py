@@ -17,7 +17,7 @@ import math
 from bisect import bisect_right
 from dataclasses import dataclass
 
-from lvnav.scenario import Aerodynamics
+from lvnav.vehicle.vehicle_config import Aerodynamics
 
 
 def _bracket(xs: tuple[float, ...], x: float) -> tuple[int, float]:

@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 from lvnav.rng import element_rng
-from lvnav.scenario import Scenario
+from lvnav.vehicle.plant_config import Dispersions
 
 
 @dataclass(frozen=True)
@@ -27,13 +27,13 @@ class VehicleErrors:
                    (0.0, 0.0), (0.0,) * n_stages)
 
     @classmethod
-    def draw(cls, scenario: Scenario) -> "VehicleErrors":
-        """This run's errors from ``scenario.seed`` (nominal when dispersions are off)."""
-        n = len(scenario.vehicle.stages)
-        d = scenario.dispersions
+    def draw(cls, n_stages: int, dispersions: Dispersions, seed: int) -> "VehicleErrors":
+        """This run's errors of a stack of ``n_stages`` from the scenario's ``seed`` (nominal
+        when the dispersions are off)."""
+        n = n_stages
+        d = dispersions
         if not d.enabled:
             return cls.nominal(n)
-        seed = scenario.seed
         rng = element_rng(seed, "vehicle.thrust_magnitude")
         thrust = tuple(float(x) for x in rng.normal(0.0, d.thrust_magnitude_sigma, n))
         sig = math.radians(d.thrust_misalignment_sigma_deg)

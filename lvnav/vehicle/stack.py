@@ -17,7 +17,7 @@ Assumptions (paper, Conclusion 1.1 "assembly errors"):
 
 from dataclasses import dataclass
 
-from lvnav.scenario import Vehicle
+from lvnav.vehicle.vehicle_config import Vehicle
 
 
 @dataclass(frozen=True)

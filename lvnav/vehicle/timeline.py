@@ -10,8 +10,8 @@ The liquid upper stage's burns are commanded, so they are not part of this timel
 from dataclasses import dataclass
 
 from lvnav.messages import StageEvent
-from lvnav.scenario import Vehicle
 from lvnav.vehicle.propulsion import SolidMotor
+from lvnav.vehicle.vehicle_config import Vehicle
 
 
 @dataclass(frozen=True)

@@ -32,8 +32,6 @@ instant t (true GPS time), with tau_i the signal's flight time:
 Frames: E (ECEF, WGS 84); velocities relative to E. Units SI; C/N0 in dB-Hz.
 """
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -163,7 +161,7 @@ def simulate_clock(params: ClockParameters, dt_s, n, rng: np.random.Generator, x
 # --- signal: C/N0 and tracking noise -----------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass
 class AntennaPattern:
     """C/N0 against the angle theta from the antenna's boresight.
 
@@ -192,7 +190,7 @@ class AntennaPattern:
         return self.cn0_boresight_dbhz - loss
 
 
-@dataclass(frozen=True)
+@dataclass
 class TrackingLoops:
     """Code (DLL) and frequency (FLL) tracking loops.
 
@@ -250,7 +248,7 @@ def rate_noise_sigma_m_s(cn0_dbhz, loops: TrackingLoops):
 # --- multipath --------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass
 class MultipathParameters:
     """Code multipath: a first-order Gauss-Markov process per satellite.
 
@@ -470,17 +468,33 @@ def pseudorange_rates(range_rate_m_s, receiver_clock_drift, satellite_clock_drif
 # --- the receiver -------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class ReceiverParameters:
-    """Everything the receiver's measurement model needs, except its sample period.
+OSCILLATORS = {"tcxo": TCXO, "ocxo": OCXO}
+"""The receiver oscillators a scenario names (``gps.receiver_clock``), by their data sheets."""
+
+
+@dataclass
+class ReceiverConfig:
+    """The receiver (the receiver's fields of a scenario's ``gps`` section): everything its
+    measurement model needs except its sample period.
+
+    Plain (not frozen), like the parameter groups it holds, so that the scenario loader fills
+    it from YAML; treat it as a value. Its derived values (the oscillator's Allan parameters,
+    the visibility rules in radians) come from :func:`receiver_oscillator` and
+    :func:`receiver_visibility`.
 
     Attributes:
-        clock: the oscillator's Allan parameters (``TCXO`` or ``OCXO``).
+        receiver_clock: the oscillator, a key of ``OSCILLATORS`` ("tcxo" or "ocxo").
+        channels: the receiver's channels (``VisibilityParameters.n_channels``).
+        antenna_boresight_B: the antenna's boresight in B, unit-free (normalized when used).
+        antenna_mask_deg: the lowest elevation above the antenna plane.
+        elevation_mask_deg: the local elevation mask near the ground ...
+        elevation_mask_max_height_m: ... below this height.
+        grazing_height_m: lines of sight pass above this height (the atmosphere).
+        channel_selection: "antenna_elevation" or "cn0" (``VisibilityParameters.selection``).
+        min_cn0_dbhz: the tracking threshold, dB-Hz.
         initial_clock_bias_sigma_s: sigma of the clock bias at switch-on, s (a receiver
             keeps it within a millisecond; the default 0.1 ms is 30 km of range).
         initial_clock_drift_sigma: sigma of the drift at switch-on, s/s.
-        visibility: the visibility and channel rules (antenna boresight and mask, elevation
-            mask, grazing height, channels, selection, tracking threshold).
         antenna: the antenna's C/N0 pattern.
         loops: the tracking loops.
         multipath: the multipath model.
@@ -490,10 +504,17 @@ class ReceiverParameters:
         troposphere_model_error_sigma: sigma of k_T (0.05).
     """
 
-    clock: ClockParameters = TCXO
+    receiver_clock: str = "tcxo"
+    channels: int = 12
+    antenna_boresight_B: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])
+    antenna_mask_deg: float = 0.0
+    elevation_mask_deg: float = 5.0
+    elevation_mask_max_height_m: float = 10.0e3
+    grazing_height_m: float = 100.0e3
+    channel_selection: str = "antenna_elevation"
+    min_cn0_dbhz: float = 30.0
     initial_clock_bias_sigma_s: float = 1.0e-4
     initial_clock_drift_sigma: float = 1.0e-7
-    visibility: VisibilityParameters = field(default_factory=VisibilityParameters)
     antenna: AntennaPattern = field(default_factory=AntennaPattern)
     loops: TrackingLoops = field(default_factory=TrackingLoops)
     multipath: MultipathParameters = field(default_factory=MultipathParameters)
@@ -503,6 +524,22 @@ class ReceiverParameters:
     noise: bool = True
     ionosphere_model_error_sigma: float = 0.5
     troposphere_model_error_sigma: float = 0.05
+
+
+def receiver_oscillator(config: ReceiverConfig) -> ClockParameters:
+    """The Allan parameters of the receiver's oscillator (its data sheet)."""
+    return OSCILLATORS[config.receiver_clock]
+
+
+def receiver_visibility(config: ReceiverConfig) -> VisibilityParameters:
+    """The receiver's visibility and channel rules, in radians."""
+    return VisibilityParameters(
+        antenna_boresight_B=tuple(float(x) for x in config.antenna_boresight_B),
+        antenna_mask_rad=math.radians(config.antenna_mask_deg),
+        elevation_mask_rad=math.radians(config.elevation_mask_deg),
+        elevation_mask_max_height_m=config.elevation_mask_max_height_m,
+        grazing_height_m=config.grazing_height_m, n_channels=config.channels,
+        selection=config.channel_selection, min_cn0_dbhz=config.min_cn0_dbhz)
 
 
 # the receiver's state vector: time of the last epoch, epoch count, clock, multipath, tracked
@@ -553,21 +590,23 @@ class ReceiverModel:
     states of the light-time solution.
     """
 
-    def __init__(self, params: ReceiverParameters, rng: np.random.Generator,
+    def __init__(self, config: ReceiverConfig, rng: np.random.Generator,
                  pad_height_m: float = 0.0):
         """
         Args:
-            params: the receiver.
+            config: the receiver.
             rng: this receiver's generator (``element_rng(seed, "gps_receiver")``).
             pad_height_m: the pad's height above the ellipsoid, m (multipath fades above it).
         """
-        self.params = params
+        self.config = config
+        self.clock_parameters = receiver_oscillator(config)
+        self.visibility = receiver_visibility(config)
         self.pad_height_m = float(pad_height_m)
         z = rng.standard_normal(4)
-        self.initial_clock = np.array([params.initial_clock_bias_sigma_s * z[0],
-                                       params.initial_clock_drift_sigma * z[1]])
-        self.ionosphere_model_error = params.ionosphere_model_error_sigma * z[2]
-        self.troposphere_model_error = params.troposphere_model_error_sigma * z[3]
+        self.initial_clock = np.array([config.initial_clock_bias_sigma_s * z[0],
+                                       config.initial_clock_drift_sigma * z[1]])
+        self.ionosphere_model_error = config.ionosphere_model_error_sigma * z[2]
+        self.troposphere_model_error = config.troposphere_model_error_sigma * z[3]
         self.initial_multipath = rng.standard_normal(MAX_PRN)
         self.noise_seed = int(rng.integers(0, 2**63 - 1))
 
@@ -601,13 +640,13 @@ class ReceiverModel:
         Returns:
             (observables ``GpsObservables``, new state, ``ReceiverEpoch`` diagnostics).
         """
-        P = self.params
+        P = self.config
         x = np.array(state, dtype=float)
         k = int(x[_K])
         z = self.epoch_rng(k).standard_normal(_N_NORMALS)
         first = not np.isfinite(x[_T])
         dt = 0.0 if first else t_s - x[_T]
-        clock = propagate_clock(x[_CLOCK], dt, P.clock, z[0:2])
+        clock = propagate_clock(x[_CLOCK], dt, self.clock_parameters, z[0:2])
         mp = x[_MULTIPATH]
         if dt > 0.0:
             mp = propagate_multipath(mp, dt, P.multipath.correlation_time_s,
@@ -619,10 +658,10 @@ class ReceiverModel:
         v_E = np.asarray(v_E, dtype=float)
         sats = satellites
         slot = np.asarray(sats.prn) - 1
-        vis = visibility(p_E, R_EB, sats.p_true_E, P.visibility)
+        vis = visibility(p_E, R_EB, sats.p_true_E, self.visibility)
         cn0_all = P.antenna.cn0_dbhz(vis.antenna_elevation_rad)
         keep = x[_TRACKED][slot] > 0.5
-        tracked = track(vis, sats.healthy, cn0_all, P.visibility, keep)
+        tracked = track(vis, sats.healthy, cn0_all, self.visibility, keep)
         idx = np.flatnonzero(tracked)
         alpha = DEFAULT_ION_ALPHA if sats.ion_alpha is None else sats.ion_alpha
         beta = DEFAULT_ION_BETA if sats.ion_beta is None else sats.ion_beta

@@ -350,22 +350,26 @@ def visibility_along_trajectory(t_s, p_E, attitude_EB, satellites_at, params=Non
         satellites_at: callable t_s -> ``lvnav.messages.GpsSatellites`` (for instance
             ``GpsConstellationModel.satellites_at``); the true positions are used.
         params: ``VisibilityParameters`` (default ones if None), or a
-            ``lvnav.sensors.gps.receiver_model.ReceiverParameters``, whose visibility rules
+            ``lvnav.sensors.gps.receiver_model.ReceiverConfig``, whose visibility rules
             and antenna pattern are then used.
         cn0_model: callable antenna_elevation_rad (n,) -> C/N0 dB-Hz (n,); default the antenna
-            pattern of ``params`` if it is a ``ReceiverParameters``, else the default
+            pattern of ``params`` if it is a ``ReceiverConfig``, else the default
             ``AntennaPattern``.
 
     Returns:
         ``TrajectoryVisibility``.
     """
-    from lvnav.sensors.gps.receiver_model import AntennaPattern, ReceiverParameters
+    from lvnav.sensors.gps.receiver_model import (
+        AntennaPattern,
+        ReceiverConfig,
+        receiver_visibility,
+    )
 
     if params is None:
         params = VisibilityParameters()
-    if isinstance(params, ReceiverParameters):
+    if isinstance(params, ReceiverConfig):
         pattern = params.antenna
-        params = params.visibility
+        params = receiver_visibility(params)
     else:
         pattern = AntennaPattern()
     if cn0_model is None:
