@@ -314,6 +314,50 @@ gps:
   solution: kf                      # the receiver's own filter (the loose scheme's first)
   faults: []                        # scripted outages, satellite limits, pseudorange steps
 
+# What the onboard filters assume (lvnav/navigation/filter_config.py), configured apart from
+# the truth's sensor and GPS error settings above: the integration filter of the scheme named
+# by "integration" and the receiver's own PVT filter. An empty value ("" or null) takes the
+# data sheet that the scenario names for the unit: the grades in "ins", the oscillator of
+# "gps.receiver_clock" (never the truth's error-free grades of ins.errors_enabled: false).
+filter:
+  oscillator: ""                    # the receiver's (Brown and Hwang, Table 9.1: TCXO, OCXO)
+  bias_model: random_constant       # IMU bias states: random constants ("gauss_markov")
+  sigma_p0_m: 10.0                  # [EST] the pad's surveyed position, per axis
+  sigma_v0_m_s: 0.1                 # [EST] at rest on the pad, per axis
+  gate_probability: 0.9999          # chi-square gate of every update
+  covariance_period_s: 0.1          # the covariance's time update at 10 Hz
+  sigma_clock0_m: 3.0e+4            # tight: the receiver clock at switch-on (0.1 ms)
+  sigma_clock_drift0_m_s: 30.0      # ... and its drift (1e-7 s/s)
+  ure_sigma_m: 0.5                  # tight: [EST] white range error beside the thermal noise
+  rate_sigma_floor_m_s: 0.02        # tight: [EST] the same for the rates
+  correct_atmosphere: true          # tight: the broadcast ionosphere and troposphere models
+  loose_r_factor: 1.0               # loose: R of a fix = factor times its covariance
+  aggressive_r_factor: null         # loose_aggressive: null, the covariance steps per epoch
+  default_fix_sigma_m: 10.0         # a fix without covariance: per axis ...
+  default_fix_sigma_m_s: 0.5        # ... and in velocity
+  range_bias_channels: 12           # tight: one signal-in-space bias state per channel
+  sis_sigma_m: 1.0                  # ... the published SISRE of GPS, about 1 m
+  sis_time_s: .inf                  # ... random constants over the flight
+  iono_scale_sigma: 0.5             # tight: Klobuchar removes about half of the delay
+  fix_bias_sigma_m: null            # loose: the fix-error states' level from each fix
+  fix_bias_time_s: 400.0            # ... their correlation time, and the white share of the
+  fix_white_fraction: 0.37          # fix's variance: the fit on VV01 ascents, seeds 101-130
+  g_sensitivity_sigma: null         # SINS: the gyro data sheet's g-sensitivity
+  drift_rate_psd: null              # GSP: from the platform's data sheet
+  strapdown_accelerometer: null     # the grades the filter assumes: those named in "ins"
+  strapdown_gyro: null
+  platform: null
+  receiver:                         # the receiver's own PVT filter
+    acceleration_psd_m2_s3: 100.0   # [EST] white acceleration: thrust and gravity unmodelled
+    ure_sigma_m: 0.5                # [EST] white range error on the pad (multipath) ...
+    ure_fade_height_m: 300.0        # ... fading with the height above the pad
+    rate_sigma_floor_m_s: 0.02      # [EST]
+    iono_model_sigma: 0.5           # Klobuchar removes about half of the delay
+    tropo_model_sigma: 0.05         # the troposphere model's relative error
+    range_bias_channels: 12         # one signal-in-space bias state per channel
+    sis_sigma_m: 0.93               # the SISRE of the published broadcast accuracy
+    consider_range_errors: true     # Schmidt-Kalman: the range errors considered, not estimated
+
 rates:
   onboard_clock_hz: 100.0
   guidance_hz: 10.0
