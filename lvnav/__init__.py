@@ -24,6 +24,66 @@ rotations: ``R_z(S)`` maps I coordinates to E coordinates, so ``R_EI = R_z(S)``.
 
 Units are SI (m, s, kg, rad) throughout; degrees appear only at the scenario-file and plot
 boundary, with ``_deg`` in the field name. Time ``t`` is seconds from lift-off.
+
+The public API (importable from ``lvnav`` itself, loaded on first use):
+
+- scenarios: :func:`load_scenario`, :class:`Scenario`, :class:`ScenarioError`, and the
+  element configs it composes (:class:`FilterConfig`, :class:`GuidanceConfig`,
+  :class:`AutopilotConfig`, :class:`ReceiverConfig`, :class:`OpenLoopProgram`, the sensor
+  grades ...);
+- building: :func:`build_diagram` (a scenario's whole diagram), the subdiagram builders
+  :func:`truth_diagram`, :func:`sensors_diagram`, :func:`onboard_diagram`,
+  :func:`analysis_diagram` and :func:`assemble`, one ``add_<element>`` per element and the
+  derived values they take (:mod:`lvnav.builder`), :func:`element_rng`;
+- running: :func:`simulate` (any built diagram), :func:`run` (a scenario), :func:`summary`
+  (what ``lvnav run`` writes).
 """
 
+import importlib
+
 __version__ = "0.1.0"
+
+_PUBLIC = {
+    "lvnav.scenario": ("Scenario", "ScenarioError", "load_scenario", "load_scenario_text",
+                       "to_yaml", "InsConfig", "GpsConfig"),
+    "lvnav.navigation.filter_config": ("FilterConfig", "GpsReceiverFilterConfig"),
+    "lvnav.control.guidance": ("GuidanceConfig", "GuidanceTargets"),
+    "lvnav.control.autopilot": ("AutopilotConfig",),
+    "lvnav.control.open_loop": ("OpenLoopProgram",),
+    "lvnav.sensors.gps.receiver_model": ("ReceiverConfig",),
+    "lvnav.sensors.grades": ("AccelerometerGrade", "GyroGrade", "PlatformGrade"),
+    "lvnav.vehicle.vehicle_config": ("Vehicle",),
+    "lvnav.vehicle.plant_config": ("Environment", "Dispersions"),
+    "lvnav.rng": ("element_rng",),
+    "lvnav.builder": (
+        "BuiltDiagram", "Subdiagram", "assemble", "truth_diagram", "sensors_diagram",
+        "onboard_diagram", "analysis_diagram", "connect_by_name",
+        "launch_frame", "plant_parameters", "onboard_model", "pad_alignment",
+        "alignment_sigmas_L", "guidance_targets", "actuator_limits", "gps_ephemeris",
+        "filter_grades", "filter_oscillator", "truth_grades",
+        "add_plant", "add_open_loop_program", "add_tvc_actuator", "add_strapdown_imu",
+        "add_platform", "add_gps_constellation", "add_gps_receiver", "add_gps_fault_injector",
+        "add_gps_navigator", "add_gps_solution_in_L", "add_strapdown_navigator",
+        "add_platform_navigator", "add_integrated_strapdown_navigator",
+        "add_integrated_platform_navigator", "add_perfect_navigation", "add_guidance",
+        "add_autopilot", "add_navigation_error_monitor", "add_zero_input"),
+    "lvnav.diagram": ("build_diagram", "guidance_programme"),
+    "lvnav.simulation": ("RunResult", "simulate", "run", "summary"),
+}
+_WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    """The public names, imported from their modules on first use: ``import lvnav`` (which
+    every ``import lvnav.<module>`` runs first) loads none of them."""
+    if name not in _WHERE:
+        raise AttributeError(f"module 'lvnav' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_WHERE[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
