@@ -3,6 +3,7 @@ command-line style overrides, units in field names, pickling and the YAML round 
 
 import copy
 import dataclasses
+import math
 import pickle
 import types
 import typing
@@ -439,3 +440,53 @@ def test_an_integration_scheme_needs_an_ins_and_the_receiver(overrides):
     with pytest.raises(ScenarioError) as e:
         load_scenario(REFERENCE, overrides)
     assert e.value.field_path == "integration"
+
+
+# ---------------------------------------------------------------------------------------------
+# The filter section: the onboard filters' own assumptions
+# ---------------------------------------------------------------------------------------------
+
+
+def test_the_reference_filter_section_is_the_filters_defaults(vv01):
+    """scenarios/*.yaml list every field of FilterConfig with its source, at its default."""
+    from lvnav.navigation.filter_config import FilterConfig
+
+    assert vv01.filter == FilterConfig()
+    assert set(REFERENCE_DATA["filter"]) == {f.name for f in dataclasses.fields(FilterConfig)}
+    assert vv01.filter.sis_time_s == math.inf and vv01.filter.aggressive_r_factor is None
+
+
+def test_filter_overrides_optional_fields_and_infinity():
+    from lvnav.sensors.grades import GyroGrade
+
+    s = load_scenario(REFERENCE, ["filter.strapdown_gyro.bias_deg_h=2.0",
+                                  "filter.aggressive_r_factor=3", "filter.sis_time_s=600",
+                                  "filter.oscillator=ocxo"])
+    assert s.filter.strapdown_gyro == GyroGrade(bias_deg_h=2.0)  # a grade of its own
+    assert s.ins.strapdown_gyro == GyroGrade()
+    assert s.filter.aggressive_r_factor == 3.0 and s.filter.sis_time_s == 600.0
+    assert load_scenario(REFERENCE, ["filter.aggressive_r_factor=null"]).filter == \
+        load_scenario(REFERENCE).filter
+    assert load_scenario_text(to_yaml(s), "<round trip>") == s
+
+
+@pytest.mark.parametrize("override, field", [
+    ("filter.oscillator=quartz", "filter.oscillator"),
+    ("filter.bias_model=white", "filter.bias_model"),
+    ("filter.gate_probability=1.0", "filter.gate_probability"),
+    ("filter.covariance_period_s=0.015", "filter.covariance_period_s"),
+    ("filter.aggressive_r_factor=-2", "filter.aggressive_r_factor"),
+    ("filter.sis_time_s=soon", "filter.sis_time_s"),
+    ("filter.fix_bias_time_s=.inf", "filter.fix_bias_time_s"),
+    ("filter.strapdown_gyro.markov_time_s=0", "filter.strapdown_gyro.markov_time_s"),
+    ("filter.platform.deadband_m_s=-1", "filter.platform.deadband_m_s"),
+    ("filter.receiver.range_bias_channels=40", "filter.receiver.range_bias_channels"),
+    ("filter.receiver.unknown=1", "filter.receiver.unknown"),
+    ("gps.channel_selection=best", "gps.channel_selection"),
+    ("gps.loops.correlator_spacing_chips=2", "gps.loops.correlator_spacing_chips"),
+])
+def test_bad_filter_and_receiver_values_name_their_field(override, field):
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(REFERENCE, [override])
+    assert e.value.field_path == field
+    assert "vv01_lares.yaml" in str(e.value)

@@ -1,0 +1,273 @@
+"""The public builder: the add_* elements, the subdiagrams and their ports, the navigator swap,
+and the filter section's wiring (what the onboard filters are handed)."""
+
+import copy
+import inspect
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import REPO
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+
+import lvnav
+from lvnav import builder as B
+from lvnav import clock
+from lvnav import messages as msg
+from lvnav.diagram import build_diagram
+from lvnav.navigation import ekf
+from lvnav.navigation.filter_config import FilterConfig
+from lvnav.navigation.integrated import IntegratedNavigator, IntegratedStrapdownNavigator
+from lvnav.navigation.strapdown import StrapdownNavigator
+from lvnav.rng import element_rng
+from lvnav.sensors.gps.receiver_model import OCXO, TCXO
+from lvnav.sensors.grades import AccelerometerGrade, GyroGrade
+from lvnav.sensors.strapdown_imu import StrapdownImu
+from lvnav.simulation import run, simulate
+
+
+def _scenario(vv01, **fields):
+    s = copy.deepcopy(vv01)
+    for name, value in fields.items():
+        setattr(s, name, value)
+    return s
+
+
+def _ports(diagram):
+    return ([diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())],
+            [diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())])
+
+
+# -- the subdiagrams' ports (the table of lvnav.builder's docstring) ---------------------------
+
+
+@pytest.mark.parametrize("navigation, integration, sensor_out, filter_status", [
+    ("sins", "none", "imu_measurement", False),
+    ("sins", "tight", "imu_measurement", True),
+    ("gsp", "loose", "platform_measurement", True),
+    ("perfect", "none", None, False),
+])
+def test_subdiagrams_export_the_documented_ports(vv01, navigation, integration, sensor_out,
+                                                  filter_status):
+    built = build_diagram(_scenario(vv01, navigation=navigation, integration=integration))
+    parts = {name: _ports(d) for name, d in built.subdiagrams.items()}
+    assert set(parts) == {"Truth", "Sensors", "Onboard", "Analysis"}
+    assert parts["Truth"] == (["tvc_command", "roll_torque", "racs_torque", "engine_command"],
+                              ["truth_state", "sensed_integrals", "flight_quantities",
+                               "tvc_at_limit"])
+    sensors_in, sensors_out = parts["Sensors"]
+    assert sensors_out == ([sensor_out] if sensor_out else []) + ["gps_observables"]
+    assert "truth_state" in sensors_in
+    assert ("sensed_integrals" in sensors_in) == (sensor_out is not None)
+    onboard_in, onboard_out = parts["Onboard"]
+    assert set(onboard_in) == ({sensor_out} if sensor_out else {"truth_state"}) | {
+        "gps_observables"}
+    assert set(onboard_out) == {"nav_solution", "guidance_command", "engine_command",
+                                "tvc_command", "roll_torque", "racs_torque", "gps_nav_solution",
+                                "gps_status"} | ({"filter_status"} if filter_status else set())
+    analysis_in, analysis_out = parts["Analysis"]
+    assert set(analysis_in) == {"truth_state", "gps_nav_solution"} | (
+        {"nav_solution"} if sensor_out else set())
+    assert set(analysis_out) == {"gps_error"} | ({"navigation_error"} if sensor_out else set())
+
+
+def test_the_kinematic_truth_flies_its_programme_and_exports_no_input(vv01):
+    s = copy.deepcopy(vv01)
+    s.simulation.plant_mode = "kinematic"
+    built = build_diagram(s)
+    assert _ports(built.subdiagrams["Truth"]) == (
+        [], ["truth_state", "sensed_integrals", "flight_quantities"])
+    assert "OpenLoopAttitudeProgram" in built.systems
+    assert set(built.subdiagrams) == {"Truth", "Sensors", "Onboard", "Analysis"}
+    assert set(built.loggers) == {"truth", "flight", "gps_error", "gps_status"}
+
+
+def test_connect_by_name_wants_exactly_one_source():
+    builder = DiagramBuilder()
+    a = builder.AddNamedSystem("a", ConstantVectorSource(np.zeros(1)))
+    sink = builder.AddNamedSystem("sink", VectorLogSink(1))  # input "data": no such output
+    with pytest.raises(ValueError, match="sink.data: 0 output ports"):
+        B.connect_by_name(builder, [a, sink])
+
+
+# -- the elements ----------------------------------------------------------------------------
+
+
+def test_add_functions_name_their_systems_and_connect_the_ports_given(vv01):
+    """A small diagram of one's own from the add_* functions: the truth plant (its unused
+    inputs held at zero), the strapdown IMU and lvnav's navigator, two seconds on the pad;
+    the IMU's draws are those of the scenario's run (the same named generator)."""
+    s = vv01
+    params = B.plant_parameters(s.vehicle, s.environment, s.dispersions, s.launch, "six_dof",
+                                s.seed)
+    frame, _ = B.launch_frame(s.launch)
+    builder = DiagramBuilder()
+    zeros = {name: B.add_zero_input(builder, f"no_{name}", layout).get_output_port()
+             for name, layout in (("tvc_deflection", msg.TVC_DEFLECTION),
+                                  ("roll_torque", msg.ROLL_TORQUE),
+                                  ("racs_torque", msg.ATTITUDE_TORQUE),
+                                  ("engine_command", msg.ENGINE_COMMAND),
+                                  ("attitude_command", msg.ATTITUDE_COMMAND))}
+    plant = B.add_plant(builder, params, **zeros)
+    period = clock.period_s(s.rates.onboard_clock_hz, s.rates.imu_hz)
+    imu = B.add_strapdown_imu(builder, s.ins.strapdown_accelerometer, s.ins.strapdown_gyro,
+                              period, element_rng(s.seed, "strapdown_imu"), 0.0,
+                              sensed_integrals=plant.GetOutputPort("sensed_integrals"))
+    onboard = B.onboard_model(s.ins, s.environment.gravity_zonal_degree, frame)
+    alignment = B.pad_alignment(imu, s.launch, s.ins.alignment_time_s,
+                                s.environment.gravity_zonal_degree, onboard, frame, period,
+                                element_rng(s.seed, "strapdown_imu.alignment"))
+    nav = B.add_strapdown_navigator(builder, onboard, alignment.q_LB, 0.0, period, period, True,
+                                    imu_measurement=imu.GetOutputPort("measurement"))
+    assert (plant.get_name(), imu.get_name(), nav.get_name()) == (
+        "LaunchVehiclePlant", "StrapdownImu", "StrapdownNavigator")
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    plant.set_initial_state(plant.GetMyMutableContextFromRoot(sim.get_mutable_context()))
+    sim.AdvanceTo(2.0)
+    sol = nav.GetOutputPort("nav_solution").Eval(nav.GetMyContextFromRoot(sim.get_context()))
+    truth = plant.GetOutputPort("truth_state").Eval(plant.GetMyContextFromRoot(
+        sim.get_context()))
+    assert sol.valid
+    # two seconds after lift-off the navigator follows the truth (its last sample is 10 ms old)
+    assert np.linalg.norm(sol.p_L - frame.p_L_from_I(truth[msg.TRUTH_STATE.p_IB_I])) < 10.0
+    built = build_diagram(s)
+    assert np.array_equal(alignment.q_LB, built.alignment.q_LB)
+
+
+def test_a_navigator_of_ones_own_takes_the_place_of_lvnavs(vv01):
+    """The swap: a navigator built outside the scenario's builder (here lvnav's own strapdown
+    navigator, aligned with an IMU of the same draws, under another name) in place of the
+    scenario's; the Onboard computer wires it to the IMU's measurement and to guidance and the
+    autopilot, and the flight is the scenario's own, bit for bit."""
+    s = copy.deepcopy(vv01)
+    s.simulation.end_time_s = 3.0
+    r, ins = s.rates, s.ins
+    frame, _ = B.launch_frame(s.launch)
+    period = clock.period_s(r.onboard_clock_hz, r.imu_hz)
+    imu = StrapdownImu(ins.strapdown_accelerometer, ins.strapdown_gyro, period,
+                       element_rng(s.seed, "strapdown_imu"), 0.0)
+    onboard = B.onboard_model(ins, s.environment.gravity_zonal_degree, frame)
+    alignment = B.pad_alignment(imu, s.launch, ins.alignment_time_s,
+                                s.environment.gravity_zonal_degree, onboard, frame, period,
+                                element_rng(s.seed, "strapdown_imu.alignment"))
+    mine = StrapdownNavigator.on_pad(
+        onboard, alignment.q_LB, 0.0, period_s=period, offset_s=0.0,
+        navigation_period_s=clock.period_s(r.onboard_clock_hz, r.strapdown_navigation_hz),
+        vertical_aiding_until_s=0.0)
+    mine.set_name("MyNavigator")
+    built = build_diagram(s, navigator=mine)
+    assert "MyNavigator" in built.systems and "StrapdownNavigator" not in built.systems
+    assert mine in built.subdiagrams["Onboard"].GetSystems()
+    swapped, reference = simulate(built), run(s)
+    np.testing.assert_array_equal(swapped.truth, reference.truth)
+    np.testing.assert_array_equal(swapped.navigation_error, reference.navigation_error)
+
+
+# -- what the onboard filters are handed -----------------------------------------------------
+
+
+@pytest.fixture
+def spy(monkeypatch):
+    """Records the arguments each spied system of lvnav.builder is built with."""
+    calls = {}
+
+    def wrap(name):
+        real = getattr(B, name)
+
+        def make(*args, **kwargs):
+            calls[name] = (args, kwargs)
+            return real(*args, **kwargs)
+
+        monkeypatch.setattr(B, name, make)
+
+    for name in ("IntegratedStrapdownNavigator", "IntegratedPlatformNavigator",
+                 "StrapdownImu", "GpsPvtFilter"):
+        wrap(name)
+    return calls
+
+
+def test_the_default_filter_section_gives_the_navigators_their_own_defaults(vv01, spy):
+    """Every FilterConfig default is the navigator's own default, and the oscillator of VV01's
+    receiver is the TCXO the navigators assumed: VV01 flies as before."""
+    build_diagram(_scenario(vv01, integration="tight"))
+    _, kwargs = spy["IntegratedStrapdownNavigator"]
+    defaults = {}
+    for init in (IntegratedNavigator.__init__, IntegratedStrapdownNavigator.__init__):
+        defaults.update({k: p.default for k, p in inspect.signature(init).parameters.items()
+                         if p.default is not inspect.Parameter.empty})
+    for key, value in kwargs.items():
+        if key not in ("period_s", "offset_s", "gps_period_s", "sigma_phi0_rad"):
+            assert value == defaults[key], key
+    assert kwargs["clock_allan"] == ekf.TCXO_ALLAN
+
+
+def test_an_ocxo_receiver_s_filters_assume_the_ocxo(vv01, spy):
+    """The known defect: both filters assumed a TCXO whatever the receiver carried."""
+    s = _scenario(vv01, integration="tight")
+    s.gps.receiver_clock = "ocxo"
+    build_diagram(s)
+    assert spy["IntegratedStrapdownNavigator"][1]["clock_allan"] == (OCXO.h0, OCXO.h_minus2)
+    pvt = spy["GpsPvtFilter"][1]
+    assert (pvt["clock_h0"], pvt["clock_h_minus2"]) == (OCXO.h0, OCXO.h_minus2)
+    s.filter.oscillator = "tcxo"  # the filter's own assumption wins
+    build_diagram(s)
+    assert spy["IntegratedStrapdownNavigator"][1]["clock_allan"] == (TCXO.h0, TCXO.h_minus2)
+
+
+def test_the_filter_assumes_data_sheet_grades_never_the_truth_s_objects(vv01, spy):
+    s = _scenario(vv01, integration="loose")
+    s.ins.errors_enabled = False
+    build_diagram(s)
+    imu_args, _ = spy["StrapdownImu"]
+    assert imu_args[0] == AccelerometerGrade.errors_off()
+    assert imu_args[1] == GyroGrade.errors_off()
+    nav_args, _ = spy["IntegratedStrapdownNavigator"]
+    accel, gyro = nav_args[3], nav_args[4]
+    assert accel == s.ins.strapdown_accelerometer and gyro == s.ins.strapdown_gyro
+    assert accel is not s.ins.strapdown_accelerometer and gyro is not s.ins.strapdown_gyro
+    assert accel is not imu_args[0] and gyro is not imu_args[1]
+    s.filter.strapdown_gyro = GyroGrade(bias_deg_h=3.0)
+    build_diagram(s)
+    assert spy["IntegratedStrapdownNavigator"][0][4] == GyroGrade(bias_deg_h=3.0)
+
+
+def test_the_platform_filter_takes_its_drift_psd_and_the_filter_s_grade(vv01, spy):
+    s = _scenario(vv01, navigation="gsp", integration="tight")
+    s.filter.drift_rate_psd = 1e-14
+    s.filter.sigma_p0_m = 20.0
+    build_diagram(s)
+    args, kwargs = spy["IntegratedPlatformNavigator"]
+    assert kwargs["drift_rate_psd"] == 1e-14 and kwargs["sigma_p0_m"] == 20.0
+    assert args[3] == s.ins.platform and args[3] is not s.ins.platform
+
+
+def test_filter_options_are_keywords_the_navigators_take():
+    accepted = set(inspect.signature(IntegratedNavigator.__init__).parameters)
+    assert set(FilterConfig().options()) <= accepted
+
+
+# -- the layers --------------------------------------------------------------------------------
+
+
+def test_the_builder_and_the_programmes_do_not_import_the_layers_above_them():
+    code = ("import sys, lvnav.programmes; "
+            "print(sorted(m for m in ('lvnav.diagram', 'lvnav.simulation', 'lvnav.cli', "
+            "'lvnav.montecarlo') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=REPO, check=True)
+    assert done.stdout.strip() == "[]"
+
+
+def test_the_package_exports_its_public_api():
+    for name in ("build_diagram", "simulate", "run", "load_scenario", "Scenario",
+                 "FilterConfig", "assemble", "truth_diagram", "sensors_diagram",
+                 "onboard_diagram", "analysis_diagram", "add_plant", "add_strapdown_imu",
+                 "add_guidance", "element_rng"):
+        assert name in lvnav.__all__
+        assert getattr(lvnav, name) is not None
+    adds = {name for name in dir(B) if name.startswith("add_")}
+    assert adds <= set(lvnav.__all__)
