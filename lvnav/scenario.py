@@ -17,7 +17,10 @@ table that is not increasing ...). Every failure raises one :class:`ScenarioErro
 names the file and the field.
 
 Units are in the field names (``_m``, ``_s``, ``_kg``, ``_deg``, ``_hz``, ``_N``) or in the field's
-comment where a name would be unwieldy. Degrees appear only here, at the file boundary.
+comment where a name would be unwieldy. Degrees appear only in this schema, at the file
+boundary: the elements take radians from their configs, or from the builder's derived values.
+The element configs are plain dataclasses in modules that do not postpone their annotations,
+so that the loader sees real types; an optional field is ``X | None`` and takes ``null``.
 
 A scenario is a plain tree of dataclasses: picklable, so a campaign ships scenarios and seeds to
 its workers, and a run is fully determined by the scenario and its ``seed``.
