@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,9 +17,7 @@ from lvnav.models.vehicle.aerodynamics import AeroModel
 from lvnav.models.vehicle.propulsion import SolidMotor, liquid_mass_flow
 from lvnav.models.vehicle.stack import StackModel
 from lvnav.models.vehicle.timeline import Timeline
-
-if TYPE_CHECKING:  # the scenario's design data, read by attribute; no runtime import
-    from lvnav.scenario import Scenario
+from lvnav.models.vehicle.vehicle_config import Vehicle
 
 _DT_S = 0.1
 
@@ -51,8 +48,8 @@ class NominalVehicle:
     stack: StackModel
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> NominalVehicle:
-        v = scenario.vehicle
+    def from_vehicle(cls, v: Vehicle) -> NominalVehicle:
+        """The nominal schedules of the vehicle as designed (the scenario's ``vehicle``)."""
         motors = tuple(
             SolidMotor.from_table(st.thrust_time_s, st.vacuum_thrust_N, st.propellant_mass_kg,
                                   st.nozzle_exit_area_m2)

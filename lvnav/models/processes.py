@@ -160,6 +160,9 @@ TCXO = ClockParameters(2.0e-19, 2.0e-20, "TCXO")
 OCXO = ClockParameters(8.0e-20, 4.0e-23, "OCXO")
 """Oven-controlled crystal (Brown and Hwang, Table 9.1: h0 = 8e-20, h-2 = 4e-23)."""
 
+OSCILLATORS = {"tcxo": TCXO, "ocxo": OCXO}
+"""The oscillators by their scenario names (``gps.receiver_clock``, ``filter.oscillator``)."""
+
 
 def clock_process_noise(h0, h_minus2, dt_s):
     """Exact discrete process noise (2, 2) of the two-state clock over dt, in s^2, s, 1.

@@ -14,7 +14,10 @@ Units are SI, in the field names.
 import math
 from dataclasses import asdict, dataclass, field
 
-OSCILLATORS = ("tcxo", "ocxo")
+from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
+from lvnav.models.processes import OSCILLATORS as _OSCILLATOR_TABLE
+
+OSCILLATORS = tuple(_OSCILLATOR_TABLE)
 """The oscillators whose data-sheet Allan coefficients the filters know."""
 
 BIAS_MODELS = ("random_constant", "gauss_markov")
@@ -64,6 +67,13 @@ class FilterConfig:
         drift_rate_psd: the platform's drift-rate random walk, (rad/s)^2/s; None: from the
             platform's data sheet (:func:`lvnav.navigation.integrated_platform.
             g_dependent_drift_psd`).
+        strapdown_accelerometer, strapdown_gyro, platform: the IMU and platform grades the
+            filter assumes (its process noise and initial bias sigmas, the pad alignment's
+            attitude sigmas; for the platform also the expected drift its algorithm
+            compensates); None: a copy of the data sheet the scenario names in ``ins``, even
+            with ``ins.errors_enabled: false`` (the truth's sensors are then error-free, the
+            filter's assumptions are not). A grade given here is a whole grade: the fields it
+            leaves out take the grade's defaults, not the ``ins`` values.
         receiver: the receiver's own PVT filter.
     """
 
@@ -91,6 +101,9 @@ class FilterConfig:
     fix_white_fraction: float = 0.37
     g_sensitivity_sigma: float | None = None
     drift_rate_psd: float | None = None
+    strapdown_accelerometer: AccelerometerGrade | None = None
+    strapdown_gyro: GyroGrade | None = None
+    platform: PlatformGrade | None = None
     receiver: GpsReceiverFilterConfig = field(default_factory=GpsReceiverFilterConfig)
 
     def options(self) -> dict:
@@ -98,7 +111,8 @@ class FilterConfig:
         d = asdict(self)
         for key in ("oscillator", "bias_model", "sigma_p0_m", "sigma_v0_m_s", "receiver",
                     "g_sensitivity_sigma", "drift_rate_psd", "default_fix_sigma_m",
-                    "default_fix_sigma_m_s"):
+                    "default_fix_sigma_m_s", "strapdown_accelerometer", "strapdown_gyro",
+                    "platform"):
             d.pop(key)
         d["default_fix_sigmas"] = (self.default_fix_sigma_m, self.default_fix_sigma_m_s)
         return d

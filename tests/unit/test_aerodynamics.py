@@ -9,7 +9,7 @@ import math
 import pytest
 
 from lvnav.models.vehicle.aerodynamics import AeroModel
-from lvnav.scenario import Aerodynamics
+from lvnav.models.vehicle.vehicle_config import Aerodynamics
 
 
 @pytest.fixture(scope="module")

@@ -73,6 +73,14 @@ def test_the_tree_keeps_every_contract():
     assert f"Contracts: {len(BREAKS)} kept, 0 broken." in report
 
 
+ALSO_BROKEN = {
+    # the assembly imports every physics package, so an import from the physics up into the
+    # scenario also closes a cycle between the two sibling packages
+    "physics-knows-no-assembly": ("no-cycles",),
+}
+"""Contracts that a deliberate break of another necessarily breaks as well."""
+
+
 @pytest.mark.parametrize("contract", sorted(BREAKS))
 def test_each_contract_can_fail(contract, tmp_path):
     """Reference: one forbidden import added to a copy of the package: the linter reports the
@@ -84,6 +92,7 @@ def test_each_contract_can_fail(contract, tmp_path):
     path.write_text(path.read_text() + f"\nimport {imported}  # deliberately forbidden\n")
     kept, report = _lint(tmp_path, [contract])
     assert not kept, report
-    others = [other for other in BREAKS if other != contract]
+    others = [other for other in BREAKS
+              if other != contract and other not in ALSO_BROKEN.get(contract, ())]
     kept, report = _lint(tmp_path, others)
     assert kept, report

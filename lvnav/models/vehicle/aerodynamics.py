@@ -18,10 +18,8 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # the scenario's design data, read by attribute; no runtime import
-    from lvnav.scenario import Aerodynamics
+from lvnav.models.vehicle.vehicle_config import Aerodynamics
 
 
 def _bracket(xs: tuple[float, ...], x: float) -> tuple[int, float]:

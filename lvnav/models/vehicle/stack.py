@@ -18,10 +18,8 @@ Assumptions (paper, Conclusion 1.1 "assembly errors"):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # the scenario's design data, read by attribute; no runtime import
-    from lvnav.scenario import Vehicle
+from lvnav.models.vehicle.vehicle_config import Vehicle
 
 
 @dataclass(frozen=True)

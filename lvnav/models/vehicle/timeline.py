@@ -10,13 +10,10 @@ The liquid upper stage's burns are commanded, so they are not part of this timel
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from lvnav.messages import StageEvent
 from lvnav.models.vehicle.propulsion import SolidMotor
-
-if TYPE_CHECKING:  # the scenario's design data, read by attribute; no runtime import
-    from lvnav.scenario import Vehicle
+from lvnav.models.vehicle.vehicle_config import Vehicle
 
 
 @dataclass(frozen=True)

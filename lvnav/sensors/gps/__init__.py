@@ -24,8 +24,8 @@ from lvnav.sensors.gps.errors import (
 from lvnav.sensors.gps.receiver_model import (
     AntennaPattern,
     MultipathParameters,
+    ReceiverConfig,
     ReceiverModel,
-    ReceiverParameters,
     TrackingLoops,
     code_noise_sigma_m,
     light_time_geometry,
@@ -49,7 +49,7 @@ __all__ = [
     "EphemerisErrorSigmas",
     "MultipathParameters",
     "ReceiverModel",
-    "ReceiverParameters",
+    "ReceiverConfig",
     "SatelliteErrors",
     "TrackingLoops",
     "TrajectoryVisibility",

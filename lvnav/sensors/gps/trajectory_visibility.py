@@ -13,7 +13,7 @@ import numpy as np
 
 from lvnav.frames import ecef_to_geodetic, quat_normalize, quat_to_rotmat
 from lvnav.models.gnss.geometry import dilution_of_precision
-from lvnav.sensors.gps.receiver_model import AntennaPattern, ReceiverParameters
+from lvnav.sensors.gps.receiver_model import AntennaPattern, ReceiverConfig, receiver_visibility
 from lvnav.sensors.gps.visibility import VisibilityParameters, track, visibility
 
 
@@ -67,9 +67,9 @@ def visibility_along_trajectory(t_s, p_E, attitude_EB, satellites_at, params=Non
         satellites_at: callable t_s -> ``lvnav.messages.GpsSatellites`` (for instance
             ``GpsConstellationModel.satellites_at``); the true positions are used.
         params: ``VisibilityParameters`` (default ones if None), or a
-            ``ReceiverParameters``, whose visibility rules and antenna pattern are then used.
+            ``ReceiverConfig``, whose visibility rules and antenna pattern are then used.
         cn0_model: callable antenna_elevation_rad (n,) -> C/N0 dB-Hz (n,); default the antenna
-            pattern of ``params`` if it is a ``ReceiverParameters``, else the default
+            pattern of ``params`` if it is a ``ReceiverConfig``, else the default
             ``AntennaPattern``.
 
     Returns:
@@ -77,9 +77,9 @@ def visibility_along_trajectory(t_s, p_E, attitude_EB, satellites_at, params=Non
     """
     if params is None:
         params = VisibilityParameters()
-    if isinstance(params, ReceiverParameters):
+    if isinstance(params, ReceiverConfig):
         pattern = params.antenna
-        params = params.visibility
+        params = receiver_visibility(params)
     else:
         pattern = AntennaPattern()
     if cn0_model is None:
