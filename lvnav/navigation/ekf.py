@@ -91,9 +91,11 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.stats import chi2
 
-from lvnav.earth import GM_M3_S2, OMEGA_E_RAD_S
-from lvnav.frames import LaunchFrame, quat_from_rotation_vector, quat_multiply, rotate_z
+from lvnav.earth import GM_M3_S2
+from lvnav.frames import LaunchFrame, quat_from_rotation_vector, quat_multiply
+from lvnav.models.gnss.constants import OMEGA_DOT_E
 from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
+from lvnav.navigation.gps_pvt import line_of_sight
 
 SPEED_OF_LIGHT_M_S = 2.99792458e8
 """The speed of light, m/s (IS-GPS-200)."""
@@ -620,19 +622,17 @@ def predict_pseudoranges(frame: LaunchFrame, t_s: float, p_L, v_L, sat_p_E, sat_
     """Pseudoranges and pseudorange rates of the satellites seen from (p_L, v_L) at t_s.
 
     The receiver's state goes to E at the reception time t_s: p_E = R_EI(t) p_I,
-    v_E = R_EI (v_I - w_IE x p_I). The satellites' states are in E at their transmit time; the
-    Earth turns by omega_E tau during the flight tau = range / c (Sagnac), so they are rotated by
-    R_z(omega_E tau) into E at reception, which makes u . (v_sat - v_rx) with E-relative
-    velocities equal to the inertial u . (V_sat - V_rx) (the terms w x (r_sat - r_rx) drop out
-    along the line of sight). Then
+    v_E = R_EI (v_I - w_IE x p_I); the light-time geometry is the receiver's own
+    (:func:`lvnav.navigation.gps_pvt.line_of_sight`: Sagnac rotation, two light-time
+    iterations, the satellites' inertial velocity V_s in E at reception). Then
 
         rho     = |r_sat - r_rx| + c dt_r - c dt_sat + corrections
-        rho_dot = k u . (v_sat - v_rx) + c ddt_r - c ddt_sat,   k = 1 / (1 + u . V_sat / c)
+        rho_dot = k u . (V_s - V_rx) + c ddt_r - c ddt_sat,   k = 1 / (1 + u . V_s / c)
 
-    with u = (r_sat - r_rx) / |r_sat - r_rx| the unit line of sight from the receiver to the
-    satellite, positive rates when the range grows, and k the light-time factor of the
-    Doppler (d tau / dt, about 1e-5: up to 0.1 m/s at a launcher's speeds). The same model
-    as the receiver's own PVT (:mod:`lvnav.navigation.gps_pvt`).
+    with u the unit line of sight from the receiver to the satellite, V_rx = v_E + w x p_E the
+    receiver's inertial velocity in E, positive rates when the range grows, and k the
+    light-time factor of the Doppler. The same model as the receiver's own PVT
+    (:func:`lvnav.navigation.gps_pvt.predicted_measurements`).
 
     Args:
         frame: the launch frame; t_s: reception time, s from lift-off.
@@ -650,24 +650,15 @@ def predict_pseudoranges(frame: LaunchFrame, t_s: float, p_L, v_L, sat_p_E, sat_
     v_I = frame.v_I_from_L(v_L)
     p_E = frame.p_E_from_I(p_I, t_s)
     v_E = frame.v_E_from_I(p_I, v_I, t_s)
-    sp = np.asarray(sat_p_E, dtype=float).reshape(-1, 3)
-    sv = np.asarray(sat_v_E, dtype=float).reshape(-1, 3)
-    theta = OMEGA_E_RAD_S / SPEED_OF_LIGHT_M_S * np.linalg.norm(sp - p_E, axis=1)
-    sp = rotate_z(theta, sp)
-    sv = rotate_z(theta, sv)
-    d = sp - p_E
-    rng = np.linalg.norm(d, axis=1)
-    u_E = d / rng[:, None]
-    rho = rng + clock_m - SPEED_OF_LIGHT_M_S * np.asarray(sat_clock_s, dtype=float)
+    g = line_of_sight(np.asarray(sat_p_E, dtype=float).reshape(-1, 3),
+                      np.asarray(sat_v_E, dtype=float).reshape(-1, 3), p_E)
+    rho = g.rho + clock_m - SPEED_OF_LIGHT_M_S * np.asarray(sat_clock_s, dtype=float)
     if range_corrections_m is not None:
         rho = rho + np.asarray(range_corrections_m, dtype=float)
-    # the satellite's inertial velocity along u: u . (v_sat + w x r_sat)
-    u_V_sat = (np.einsum("ij,ij->i", u_E, sv)
-               + OMEGA_E_RAD_S * (u_E[:, 1] * sp[:, 0] - u_E[:, 0] * sp[:, 1]))
-    k = 1.0 / (1.0 + u_V_sat / SPEED_OF_LIGHT_M_S)
-    rho_dot = (k * np.einsum("ij,ij->i", u_E, sv - v_E) + clock_drift_m_s
+    V_rx = v_E + np.array([-OMEGA_DOT_E * p_E[1], OMEGA_DOT_E * p_E[0], 0.0])
+    rho_dot = (g.k * np.einsum("ij,ij->i", g.u, g.V_s - V_rx) + clock_drift_m_s
                - SPEED_OF_LIGHT_M_S * np.asarray(sat_clock_drift, dtype=float))
-    u_L = (u_E @ frame.R_EI(t_s)) @ frame.R_IL
+    u_L = (g.u @ frame.R_EI(t_s)) @ frame.R_IL
     return rho, rho_dot, u_L
 
 

@@ -68,16 +68,30 @@ troposphere's relative errors, then one signal-in-space range bias (m) per chann
 _NAN5 = (float("nan"),) * 5
 
 
-class _Geometry(NamedTuple):
-    rho: np.ndarray  # geometric range, m
-    u: np.ndarray  # unit line of sight, E at reception
-    V_s: np.ndarray  # satellite inertial velocity, E at reception
-    k: np.ndarray  # 1 / (1 + u . V_s / c)
+class LineOfSight(NamedTuple):
+    """The light-time geometry of the satellites seen from a receiver (:func:`line_of_sight`)."""
+
+    rho: np.ndarray  # geometric range, m (n,)
+    u: np.ndarray  # unit line of sight from the receiver to the satellite, E at reception (n, 3)
+    V_s: np.ndarray  # satellite inertial velocity, E at reception, m/s (n, 3)
+    k: np.ndarray  # the Doppler's light-time factor 1 / (1 + u . V_s / c) (n,)
 
 
-def _geometry(obs, p) -> _Geometry:
-    p_s = np.asarray(obs.sat_p_E, dtype=float)
-    v_s = np.asarray(obs.sat_v_E, dtype=float)
+def line_of_sight(sat_p_E, sat_v_E, p_E) -> LineOfSight:
+    """The satellites' ranges and lines of sight from p_E (m, E at the reception time), with the
+    light time: the one pseudorange geometry of the onboard software (the receiver's PVT and
+    the tightly coupled filter, :func:`lvnav.navigation.ekf.predict_pseudoranges`).
+
+    The satellites' states (m, m/s relative to E) are at their transmit time, in E of that
+    time; the Earth turns by omega_E tau during the flight tau = rho / c (Sagnac), so they are
+    rotated by R_z(omega_E tau) into E at reception, tau iterated twice from the unrotated
+    range (its change over a third iteration is below a micrometre). V_s is the satellite's
+    inertial velocity v + w x r in E at reception, k the light-time factor of the Doppler
+    (d tau / dt, about 1e-5: up to 0.1 m/s at a launcher's speeds).
+    """
+    p_s = np.asarray(sat_p_E, dtype=float)
+    v_s = np.asarray(sat_v_E, dtype=float)
+    p = np.asarray(p_E, dtype=float)
     tau = np.linalg.norm(p_s - p, axis=1) / C
     for _ in range(2):
         d = rotate_z(OMEGA_DOT_E * tau, p_s) - p
@@ -88,7 +102,7 @@ def _geometry(obs, p) -> _Geometry:
     v_in = v_s + np.stack([-w * p_s[:, 1], w * p_s[:, 0], np.zeros(len(p_s))], axis=1)
     V_s = rotate_z(w * tau, v_in)
     k = 1.0 / (1.0 + np.einsum("ij,ij->i", u, V_s) / C)
-    return _Geometry(rho, u, V_s, k)
+    return LineOfSight(rho, u, V_s, k)
 
 
 def atmospheric_corrections(obs, p_E, ionosphere=True, troposphere=True):
@@ -139,7 +153,7 @@ def predicted_measurements(obs, x, iono_m=0.0, tropo_m=0.0, iono_rate_m_s=0.0,
     """
     x = np.asarray(x, dtype=float)
     p, v = x[_P], x[_V]
-    g = _geometry(obs, p)
+    g = line_of_sight(obs.sat_p_E, obs.sat_v_E, p)
     sat_clock = np.asarray(obs.sat_clock_s, dtype=float)
     sat_drift = np.asarray(obs.sat_clock_drift, dtype=float)
     P_hat = g.rho + x[_B] - C * sat_clock + iono_m + tropo_m
@@ -176,7 +190,7 @@ def geometry_dops(obs, p_E):
     p = np.asarray(p_E, dtype=float)
     if len(obs) < 4 or np.linalg.norm(p) < 1.0:
         return _NAN5
-    u = _geometry(obs, p).u
+    u = line_of_sight(obs.sat_p_E, obs.sat_v_E, p).u
     lat, lon, _ = geodetic_from_xyz(float(p[0]), float(p[1]), float(p[2]))
     return dilution_of_precision(u, lat, lon)
 
