@@ -205,7 +205,8 @@ class StageEvent:
     t_s: float  # time from lift-off
 
 
-def _frozen(a) -> np.ndarray:
+def frozen(a) -> np.ndarray:
+    """A read-only float copy of ``a``: the arrays of the frozen dataclasses that ports carry."""
     out = np.array(a, dtype=float)
     out.setflags(write=False)
     return out
@@ -233,8 +234,8 @@ class NavSolution:
 
     @classmethod
     def make(cls, t_s, p_L, v_L, q_LB, w_IB_B, valid=True, source="", covariance=None):
-        cov = None if covariance is None else _frozen(covariance)
-        return cls(float(t_s), _frozen(p_L), _frozen(v_L), _frozen(q_LB), _frozen(w_IB_B),
+        cov = None if covariance is None else frozen(covariance)
+        return cls(float(t_s), frozen(p_L), frozen(v_L), frozen(q_LB), frozen(w_IB_B),
                    bool(valid), source, cov)
 
 
@@ -374,17 +375,17 @@ class GpsSatellites:
         n = prn.size
         p = _frozen_rows(p_E, n)
         v = _frozen_rows(v_E, n)
-        clk = _frozen(np.reshape(clock_s, n))
-        drift = _frozen(np.reshape(clock_drift, n))
+        clk = frozen(np.reshape(clock_s, n))
+        drift = frozen(np.reshape(clock_drift, n))
         return cls(
             float(t_s), int(gps_week), float(gps_seconds), prn, _frozen_bool(healthy), p, v,
             clk, drift,
             p if p_true_E is None else _frozen_rows(p_true_E, n),
             v if v_true_E is None else _frozen_rows(v_true_E, n),
-            clk if clock_true_s is None else _frozen(np.reshape(clock_true_s, n)),
-            drift if clock_drift_true is None else _frozen(np.reshape(clock_drift_true, n)),
-            None if ion_alpha is None else _frozen(ion_alpha),
-            None if ion_beta is None else _frozen(ion_beta),
+            clk if clock_true_s is None else frozen(np.reshape(clock_true_s, n)),
+            drift if clock_drift_true is None else frozen(np.reshape(clock_drift_true, n)),
+            None if ion_alpha is None else frozen(ion_alpha),
+            None if ion_beta is None else frozen(ion_beta),
             evaluate,
         )
 
@@ -451,7 +452,7 @@ class GpsObservables:
         n = prn.size
 
         def vec(a, default):
-            return _frozen(np.full(n, default) if a is None else np.reshape(a, n))
+            return frozen(np.full(n, default) if a is None else np.reshape(a, n))
 
         return cls(
             float(t_s), int(gps_week), float(gps_seconds), prn,
@@ -459,8 +460,8 @@ class GpsObservables:
             _frozen_rows(sat_p_E, n), _frozen_rows(sat_v_E, n),
             vec(sat_clock_s, 0.0), vec(sat_clock_drift, 0.0), vec(cn0_dbhz, 45.0),
             vec(sigma_pseudorange_m, 1.0), vec(sigma_rate_m_s, 0.1),
-            None if ion_alpha is None else _frozen(ion_alpha),
-            None if ion_beta is None else _frozen(ion_beta),
+            None if ion_alpha is None else frozen(ion_alpha),
+            None if ion_beta is None else frozen(ion_beta),
         )
 
 
@@ -503,9 +504,9 @@ class GpsSolution:
              dops=(float("nan"),) * 5, n_satellites=0, valid=True, source=""):
         """Read-only copies; ``dops`` is (GDOP, PDOP, HDOP, VDOP, TDOP)."""
         g, p, h, v, t = (float(d) for d in dops)
-        return cls(float(t_s), int(gps_week), float(gps_seconds), _frozen(p_E), _frozen(v_E),
+        return cls(float(t_s), int(gps_week), float(gps_seconds), frozen(p_E), frozen(v_E),
                    float(clock_bias_s), float(clock_drift),
-                   _frozen(np.reshape(covariance, (8, 8))), g, p, h, v, t, int(n_satellites),
+                   frozen(np.reshape(covariance, (8, 8))), g, p, h, v, t, int(n_satellites),
                    bool(valid), source)
 
 

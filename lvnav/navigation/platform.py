@@ -61,7 +61,7 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.framework import EventStatus
 
 from lvnav import messages as msg
 from lvnav.frames import (
@@ -73,7 +73,11 @@ from lvnav.frames import (
 )
 from lvnav.models.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 from lvnav.navigation.onboard_model import OnboardModel
-from lvnav.navigation.strapdown import navigation_block_xyz, samples_per_cycle
+from lvnav.navigation.strapdown import (
+    InertialNavigatorSystem,
+    navigation_block_xyz,
+    samples_per_cycle,
+)
 
 _G0 = STANDARD_GRAVITY_M_S2
 _ZERO3 = (0.0, 0.0, 0.0)
@@ -186,7 +190,7 @@ NavigatorState = NAVIGATOR_STATE.typed()
 """Typed views of :data:`NAVIGATOR_STATE`."""
 
 
-class PlatformNavigator(LeafSystem):
+class PlatformNavigator(InertialNavigatorSystem):
     """The GSP navigation algorithm: the preprocessor and the navigation block, in L.
 
     .. pydrake_system::
@@ -242,6 +246,8 @@ class PlatformNavigator(LeafSystem):
     the sums, Lambda and E*, R_Lambda, dV_g/dt = g(X), dX/dt = V_g + W_k, g(X) via INCS -> ICS
     -> EGCS; Fig. 4).
     """
+
+    _View = NavigatorState
 
     def __init__(self, onboard: OnboardModel, grade: PlatformGrade, p0_L, v0_L, t0_s: float,
                  period_s: float = 0.02, offset_s: float | None = None,
@@ -314,29 +320,8 @@ class PlatformNavigator(LeafSystem):
         return cls(onboard, grade, p0, v0, t0_s, **kwargs)
 
     @property
-    def onboard(self) -> OnboardModel:
-        return self._onboard
-
-    @property
     def grade(self) -> PlatformGrade:
         return self._grade
-
-    @property
-    def samples_per_cycle(self) -> int:
-        """Platform samples per navigation-equation step (50 for 1 Hz at 50 Hz)."""
-        return self._n_per_cycle
-
-    def initial_state(self) -> np.ndarray:
-        """The discrete state at t0_s (layout ``NAVIGATOR_STATE``), a copy."""
-        return self._x0.copy()
-
-    def state_vector(self, context) -> np.ndarray:
-        """This system's discrete state in ``context`` (layout ``NAVIGATOR_STATE``), a copy."""
-        return np.array(context.get_discrete_state(self._state).get_value())
-
-    def samples_consumed(self, context) -> int:
-        """The number of platform samples consumed so far."""
-        return int(NavigatorState(context.get_discrete_state(self._state).get_value()).samples)
 
     def advance(self, x, t_s: float, measurement) -> np.ndarray:
         """The state after consuming one platform sample at t_s, outside a Drake context.

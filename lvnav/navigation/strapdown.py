@@ -375,7 +375,37 @@ def samples_per_cycle(period_s: float, cycle_s: float, name: str = "navigation_p
     return int(n)
 
 
-class StrapdownNavigator(LeafSystem):
+class InertialNavigatorSystem(LeafSystem):
+    """What the free inertial navigators' systems share (:class:`StrapdownNavigator`,
+    :class:`lvnav.navigation.platform.PlatformNavigator`): their onboard model, samples per
+    navigation cycle and one discrete state vector, its typed view ``_View``, and the accessors.
+    A subclass sets ``_onboard``, ``_n_per_cycle``, ``_x0`` and ``_state``."""
+
+    _View = None
+
+    @property
+    def onboard(self) -> OnboardModel:
+        return self._onboard
+
+    @property
+    def samples_per_cycle(self) -> int:
+        """Sensor samples per navigation-equation step (1: every sample)."""
+        return self._n_per_cycle
+
+    def initial_state(self) -> np.ndarray:
+        """The discrete state at t0_s (the navigator's ``NAVIGATOR_STATE`` layout), a copy."""
+        return self._x0.copy()
+
+    def state_vector(self, context) -> np.ndarray:
+        """This system's discrete state in ``context`` (its ``NAVIGATOR_STATE``), a copy."""
+        return np.array(context.get_discrete_state(self._state).get_value())
+
+    def samples_consumed(self, context) -> int:
+        """The number of sensor samples consumed so far."""
+        return int(self._View(context.get_discrete_state(self._state).get_value()).samples)
+
+
+class StrapdownNavigator(InertialNavigatorSystem):
     """The SINS navigation algorithm: attitude, velocity and position in L from IMU increments.
 
     .. pydrake_system::
@@ -438,6 +468,8 @@ class StrapdownNavigator(LeafSystem):
     Paper: section III, "The Algorithm for Solving a Navigation Task when a SINS is Used" (the
     motion equations, matrix C, reprojection n_INCS = C n_OMS, g(X) via INCS -> ICS -> EGCS).
     """
+
+    _View = NavigatorState
 
     def __init__(self, onboard: OnboardModel, p0_L, v0_L, q0_LB, t0_s: float,
                  period_s: float = 0.01, offset_s: float | None = None,
@@ -502,27 +534,6 @@ class StrapdownNavigator(LeafSystem):
         R_LB = quat_to_rotmat(np.asarray(q0_LB, dtype=float) / np.linalg.norm(q0_LB))
         w_IE_L = onboard.frame.v_L_from_I(w_IE_I)
         return cls(onboard, p0, v0, q0_LB, t0_s, w0_IB_B=R_LB.T @ w_IE_L, **kwargs)
-
-    @property
-    def onboard(self) -> OnboardModel:
-        return self._onboard
-
-    @property
-    def samples_per_cycle(self) -> int:
-        """IMU samples per navigation-equation step (1 at 100 Hz, 100 for the paper's 1 Hz)."""
-        return self._n_per_cycle
-
-    def initial_state(self) -> np.ndarray:
-        """The discrete state at t0_s (layout ``NAVIGATOR_STATE``), a copy."""
-        return self._x0.copy()
-
-    def state_vector(self, context) -> np.ndarray:
-        """This system's discrete state in ``context`` (layout ``NAVIGATOR_STATE``), a copy."""
-        return np.array(context.get_discrete_state(self._state).get_value())
-
-    def samples_consumed(self, context) -> int:
-        """The number of IMU samples consumed so far."""
-        return int(NavigatorState(context.get_discrete_state(self._state).get_value()).samples)
 
     # -- events and outputs -------------------------------------------------------------
 

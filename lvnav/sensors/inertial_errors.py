@@ -50,17 +50,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lvnav.messages import frozen
 from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.models.processes import GaussMarkov
 
 N_NORMALS_PER_SAMPLE = 12
 """Standard normals one sample of :func:`corrupt_increments` draws."""
-
-
-def _frozen(a) -> np.ndarray:
-    out = np.array(a, dtype=float)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True)
@@ -93,9 +88,9 @@ class ImuErrors:
     @classmethod
     def none(cls) -> ImuErrors:
         """A perfect IMU: identity matrices, zero biases and noises."""
-        z = _frozen(np.zeros(3))
-        eye = _frozen(np.eye(3))
-        return cls(z, z, eye, eye, _frozen(np.zeros((3, 3))), 0.0, 0.0,
+        z = frozen(np.zeros(3))
+        eye = frozen(np.eye(3))
+        return cls(z, z, eye, eye, frozen(np.zeros((3, 3))), 0.0, 0.0,
                    GaussMarkov(0.0, 1.0), GaussMarkov(0.0, 1.0))
 
 
@@ -131,13 +126,13 @@ def draw_imu_errors(accel: AccelerometerGrade, gyro: GyroGrade,
     arw, gyro_markov = _white_and_markov(gyro.arw_si, gyro.markov_sigma_si,
                                          gyro.markov_time_s, gyro.white_noise_only)
     return ImuErrors(
-        bias_accel_S=_frozen(accel.bias_si * z[0:3]),
-        bias_gyro_S=_frozen(gyro.bias_si * z[12:15]),
-        M_a=_frozen(_scale_and_misalignment(accel.scale_factor_si, accel.misalignment_si,
+        bias_accel_S=frozen(accel.bias_si * z[0:3]),
+        bias_gyro_S=frozen(gyro.bias_si * z[12:15]),
+        M_a=frozen(_scale_and_misalignment(accel.scale_factor_si, accel.misalignment_si,
                                             z[3:6], z[6:12])),
-        M_g=_frozen(_scale_and_misalignment(gyro.scale_factor_si, gyro.misalignment_si,
+        M_g=frozen(_scale_and_misalignment(gyro.scale_factor_si, gyro.misalignment_si,
                                             z[15:18], z[18:24])),
-        G_g=_frozen(gyro.g_sensitivity_si * z[24:33].reshape(3, 3)),
+        G_g=frozen(gyro.g_sensitivity_si * z[24:33].reshape(3, 3)),
         vrw_m_s_per_sqrt_s=vrw,
         arw_rad_per_sqrt_s=arw,
         accel_markov=accel_markov,

@@ -75,6 +75,7 @@ from lvnav.frames import (
     quat_to_rotmat,
     rotmat_to_quat,
 )
+from lvnav.messages import frozen
 from lvnav.models.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
 
 UNBALANCE_AXIS = (2, 0, 1)
@@ -87,12 +88,6 @@ N_NORMALS_PER_SAMPLE = 6
 """Standard normals one sample draws: accelerometer noise (3), gimbal-angle noise (3)."""
 
 _G0 = STANDARD_GRAVITY_M_S2
-
-
-def _frozen(a) -> np.ndarray:
-    out = np.array(a, dtype=float)
-    out.setflags(write=False)
-    return out
 
 
 # --- the error draw -----------------------------------------------------------------------
@@ -138,9 +133,9 @@ class PlatformErrors:
     @classmethod
     def none(cls) -> PlatformErrors:
         """A perfect platform: identity matrices, unit gains, every other term zero."""
-        z = _frozen(np.zeros(3))
-        eye = _frozen(np.eye(3))
-        return cls(z, eye, z, eye, _frozen(np.ones(3)), z, 0.0, 0.0, z, z, z, z, z, 0.0)
+        z = frozen(np.zeros(3))
+        eye = frozen(np.eye(3))
+        return cls(z, eye, z, eye, frozen(np.ones(3)), z, 0.0, 0.0, z, z, z, z, z, 0.0)
 
 
 def alignment_matrix(dA_rad: float, dH_rad: float, dV_rad: float) -> np.ndarray:
@@ -174,23 +169,23 @@ def draw_platform_errors(grade: PlatformGrade, rng: np.random.Generator) -> Plat
                                    grade.alignment_vertical_sigma_si])
     misalignment = grade.accelerometer_misalignment_si * z[15:18]
     return PlatformErrors(
-        alignment_rad=_frozen(alignment),
-        R_HB=_frozen(alignment_matrix(*alignment)),
-        accelerometer_misalignment_rad=_frozen(misalignment),
-        R_a=_frozen(accelerometer_misalignment_matrix(*misalignment)),
-        scale=_frozen(1.0 + grade.accelerometer_scale_factor_si * z[18:21]),
-        accelerometer_bias=_frozen(grade.accelerometer_bias_si * z[21:24]),
+        alignment_rad=frozen(alignment),
+        R_HB=frozen(alignment_matrix(*alignment)),
+        accelerometer_misalignment_rad=frozen(misalignment),
+        R_a=frozen(accelerometer_misalignment_matrix(*misalignment)),
+        scale=frozen(1.0 + grade.accelerometer_scale_factor_si * z[18:21]),
+        accelerometer_bias=frozen(grade.accelerometer_bias_si * z[21:24]),
         vrw=grade.accelerometer_vrw_si,
         deadband=grade.deadband_si,
-        free_drift=_frozen(np.array(grade.free_drift_expected_si)
+        free_drift=frozen(np.array(grade.free_drift_expected_si)
                            + grade.free_drift_sigma_si * z[3:6]),
-        acceleration_drift=_frozen(np.array(grade.acceleration_drift_expected_si)
+        acceleration_drift=frozen(np.array(grade.acceleration_drift_expected_si)
                                    + grade.acceleration_drift_sigma_si * z[6:9]),
-        unbalance_drift=_frozen(np.array(grade.unbalance_drift_expected_si)
+        unbalance_drift=frozen(np.array(grade.unbalance_drift_expected_si)
                                 + grade.unbalance_drift_sigma_si * z[9:12]),
-        rigidity_drift=_frozen(np.array(grade.rigidity_drift_expected_si)
+        rigidity_drift=frozen(np.array(grade.rigidity_drift_expected_si)
                                + grade.rigidity_drift_sigma_si * z[12:15]),
-        gimbal_bias=_frozen(grade.gimbal_angle_bias_sigma_si * z[24:27]),
+        gimbal_bias=frozen(grade.gimbal_angle_bias_sigma_si * z[24:27]),
         gimbal_noise=grade.gimbal_angle_noise_si,
     )
 
