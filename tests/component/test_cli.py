@@ -271,6 +271,7 @@ def test_run_prints_a_summary_and_honours_set(tmp_path, capsys):
     assert "mach_1" not in {e["name"] for e in s["events"]}  # not yet supersonic at 30 s
 
 
+@pytest.mark.slow
 def test_run_through_the_staging_events(tmp_path):
     out = tmp_path / "results"
     rc = main(["run", str(REFERENCE), "-o", str(out), "--quiet",
@@ -292,6 +293,7 @@ def test_run_through_the_staging_events(tmp_path):
     assert last["mass_kg"] < 20e3
 
 
+@pytest.mark.slow
 def test_run_as_a_subprocess(tmp_path):
     out = tmp_path / "results"
     done = subprocess.run([sys.executable, "-m", "lvnav.cli", "run", str(REFERENCE), "-o",

@@ -163,6 +163,7 @@ def test_graph_text_does_not_depend_on_how_many_diagrams_were_built_before(vv01)
     assert graphviz_string(build_diagram(vv01)) == first
 
 
+@pytest.mark.slow
 def test_the_scenario_pickles_and_a_run_is_determined_by_its_seed(vv01):
     """A campaign ships (scenario, seed) to workers: both must pickle, and the same seed must
     give bitwise-identical results (DESIGN sections 7 and 9)."""

@@ -562,6 +562,7 @@ def _loose_flight(imu, fixes, t_end, **kw):
     return nav, nav.GetMyContextFromRoot(sim.get_context())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("g_sensitivity_sigma", [G_SENS, 0.0])
 def test_g_sensitivity_states_keep_the_attitude_consistent_through_a_coast(g_sensitivity_sigma):
     """Reference: the filter's own attitude covariance after a 400 s coast that follows two

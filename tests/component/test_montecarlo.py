@@ -83,6 +83,7 @@ def test_run_one_is_fixed_by_its_seed(short, serial):
     assert len(finals) == len(SEEDS)
 
 
+@pytest.mark.slow
 def test_process_pool_campaign_equals_serial_and_resumes(short, serial, tmp_path):
     folder = tmp_path / "campaign"
     progress = Recorder()
@@ -127,6 +128,7 @@ def test_process_pool_campaign_equals_serial_and_resumes(short, serial, tmp_path
     assert untimed(more.results[3]) == untimed(mc.run_one(short, 4))
 
 
+@pytest.mark.slow
 def test_a_run_that_raises_is_recorded_and_the_others_complete(short, serial, tmp_path):
     folder = tmp_path / "failing"
     progress = Recorder()
@@ -252,6 +254,7 @@ def cli_args(out, *extra):
     return args + list(extra)
 
 
+@pytest.mark.slow
 def test_cli_montecarlo(serial, tmp_path, capsys):
     out = tmp_path / "mc"
     assert main(cli_args(out, "--runs", "2", "--workers", "1")) == 0

@@ -18,6 +18,8 @@ from lvnav import messages as msg
 from lvnav.scenario import load_scenario
 from lvnav.simulation import run, summary
 
+pytestmark = pytest.mark.slow  # every test here flies a reference diagram
+
 PERFECT = ["navigation=perfect"]  # guidance alone: the INS flights are in test_ins_flight.py
 
 VV01_TIMELINE = {"p80_separation": 114.8, "z23_separation": 202.3, "z9_ignition": 218.5,
@@ -61,14 +63,12 @@ def test_first_stage_is_stable_through_maximum_dynamic_pressure(vv01):
     assert np.max(np.abs(w[result.t_s > 25.0])) < np.radians(3.0)  # no divergence
 
 
-@pytest.mark.slow
 def test_vv01_reaches_its_orbit_with_the_terminal_algorithm():
     s = summary(run(load_scenario(SCENARIOS / "vv01_lares.yaml", PERFECT)))
     _check_ascent(s)
     _check_orbit(s, 1450.0, 71.5)
 
 
-@pytest.mark.slow
 def test_vv01_reaches_its_orbit_with_the_traditional_algorithm():
     scenario = load_scenario(SCENARIOS / "vv01_lares.yaml",
                              ["guidance.algorithm=trajectory", *PERFECT])
@@ -77,14 +77,12 @@ def test_vv01_reaches_its_orbit_with_the_traditional_algorithm():
     _check_orbit(s, 1450.0, 71.5)
 
 
-@pytest.mark.slow
 def test_the_polar_mission_reaches_its_orbit():
     s = summary(run(load_scenario(SCENARIOS / "polar_700km.yaml", PERFECT)))
     _check_ascent(s)
     _check_orbit(s, 700.0, 90.0)
 
 
-@pytest.mark.slow
 def test_the_fourth_stage_absorbs_a_solid_stage_s_excess_or_missing_impulse():
     """Solid motors cannot be shut down: with each solid stage's specific impulse (so its total
     impulse) dispersed by 1 % and nothing else, two seeds give burnouts with more and with less

@@ -14,6 +14,8 @@ from lvnav.earth import A_M, F
 from lvnav.scenario import load_scenario
 from lvnav.simulation import gps_visibility, run, summary
 
+pytestmark = pytest.mark.slow  # every test here flies a reference diagram
+
 POLAR_RADIUS_M = A_M * (1.0 - F)
 
 

@@ -22,6 +22,8 @@ from lvnav.navigation.strapdown import NAVIGATOR_STATE
 from lvnav.scenario import load_scenario
 from lvnav.simulation import run, summary
 
+pytestmark = pytest.mark.slow  # every test here flies a reference diagram
+
 ASCENT = ["simulation.end_time_s=350", "simulation.extend_past_injection=false"]
 ERROR_FREE = ["ins.errors_enabled=false", "ins.onboard_model=truth"]
 KEYS = {"event", "source", "scheme", "t_s", "position_m", "velocity_m_s", "radius_m",
@@ -37,7 +39,6 @@ def _nav_error(navigation: str, extra: list[str]) -> dict:
     return ne
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("navigation, bound_m, bound_m_s", [("sins", 1.0, 0.01),
                                                             ("gsp", 50.0, 0.5)])
 def test_error_free_navigator_follows_the_truth_to_the_terminal_point(navigation, bound_m,
@@ -48,7 +49,6 @@ def test_error_free_navigator_follows_the_truth_to_the_terminal_point(navigation
     assert abs(ne["radius_m"]) <= ne["position_m"] + 1e-9
 
 
-@pytest.mark.slow
 def test_the_onboard_model_s_share_of_the_error_is_isolated_by_the_switch():
     """Error-free sensors with the onboard J2 gravity against the truth's J2..J4: the error is
     then the onboard model's (the omitted J3, J4: metres over the ascent, onboard_model.py)."""
@@ -106,7 +106,6 @@ def test_the_wired_alignment_turns_the_azimuth_by_an_east_gyro_bias_over_the_ear
     assert math.hypot(err[0], err[2]) < 1e-3 * abs(err[1])  # the level stays exact
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("navigation", ["sins", "gsp"])
 def test_with_the_default_grades_the_error_grows_monotonically_to_the_terminal_point(navigation):
     """The paper's Fig. 6-9 and Conclusion 2: INS-only errors "monotonically increase in all
@@ -128,7 +127,6 @@ def test_with_the_default_grades_the_error_grows_monotonically_to_the_terminal_p
     assert terminal["position_m"] > 20.0 * norm[0]
 
 
-@pytest.mark.slow
 def test_the_coupled_schemes_beat_the_ins_alone_by_far_at_the_terminal_point():
     """The scenario's seed with the default grades and the 1 Hz receiver: the loose and tight
     schemes' errors at the Z9 separation are metres where the SINS alone is kilometres (the

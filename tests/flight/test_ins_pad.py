@@ -38,6 +38,8 @@ from lvnav.rng import element_rng
 from lvnav.scenario import load_scenario
 from lvnav.sensors.strapdown_imu import StrapdownImu
 
+pytestmark = pytest.mark.slow  # every test here flies a reference diagram
+
 PAD_HOLD_S = 7200.0
 TILT_RAD = 1e-4  # the initial level error, about the pad frame's horizontal Z axis
 SCHULER_PAPER_S = 5064.0  # the seed paper's T_sh (84.4 min)
@@ -118,7 +120,6 @@ def _fit_period(t, y):
     return 2 * math.pi / best.x
 
 
-@pytest.mark.slow
 def test_stationary_strapdown_ins_shows_the_schuler_period():
     t, dp_Lt, frame = _stationary_ins(imu_hz=100.0)
     # a tilt about Z_L drives the error along X (the azimuth direction)

@@ -23,6 +23,8 @@ from lvnav.navigation.integrated import FILTER_STATUS as FS
 from lvnav.scenario import load_scenario
 from lvnav.simulation import run
 
+pytestmark = pytest.mark.slow  # every test here flies a reference diagram
+
 FAULTS = ("gps.faults=[{kind: satellite_limit, start_s: 130, end_s: 190, max_satellites: 3},"
           " {kind: outage, start_s: 240, end_s: 270},"
           " {kind: pseudorange_step, start_s: 300, end_s: 330, step_m: 100}]")
@@ -53,7 +55,6 @@ def _status_at(fs, t):
     return fs[np.searchsorted(fs[:, FS.index("t")], t)]
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("scheme", GATED)
 def test_three_satellites_tight_stays_within_3_sigma_loose_coasts_and_recovers(scheme):
     scheme, ne, fs = _flight(scheme)
@@ -69,7 +70,6 @@ def test_three_satellites_tight_stays_within_3_sigma_loose_coasts_and_recovers(s
         assert _sigma_ratio(ne, 195.0, 235.0) <= 3.0
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("scheme", [*GATED, "uncoupled"])
 def test_a_30_s_outage_stays_within_3_sigma_and_recovers_within_10_s(scheme):
     scheme, ne, fs = _flight(scheme)
@@ -80,7 +80,6 @@ def test_a_30_s_outage_stays_within_3_sigma_and_recovers_within_10_s(scheme):
     assert np.linalg.norm(after[NE.dp_L]) < 3.0 * np.linalg.norm(after[NE.sigma_p_L])
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("scheme", GATED)
 def test_a_100_m_pseudorange_step_is_gated_within_two_epochs_without_a_jump(scheme):
     scheme, ne, fs = _flight(scheme)

@@ -15,6 +15,8 @@ from lvnav import messages as msg
 from lvnav.earth import G0_M_S2
 from lvnav.simulation import run, summary
 
+pytestmark = pytest.mark.slow  # every test here flies a reference diagram
+
 FQ = msg.FLIGHT_QUANTITIES
 TS = msg.TRUTH_STATE
 
