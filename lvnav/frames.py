@@ -421,8 +421,13 @@ def rotate_z(S, p):
     """R_z(S) @ p for p (3,) or (n, 3), S scalar or (n,), without building matrices.
 
     The one rotation about z of the code base: the Earth's rotation (E <-> I at a time, and the
-    Sagnac turn of a satellite's position over the signal's flight).
+    Sagnac turn of a satellite's position over the signal's flight). A tuple of three floats
+    with a float S takes the plain-float path of the per-sample hot paths (DESIGN section 11)
+    and returns a tuple; the arithmetic is the same.
     """
+    if isinstance(p, tuple):
+        c, s = math.cos(S), math.sin(S)
+        return (c * p[0] + s * p[1], -s * p[0] + c * p[1], p[2])
     p = np.asarray(p, dtype=float)
     S = np.asarray(S, dtype=float)
     c, s = np.cos(S), np.sin(S)

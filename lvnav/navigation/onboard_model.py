@@ -44,12 +44,10 @@ paper prescribes it and a tesseral onboard field would need it; ``through_egcs=F
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from lvnav.earth import OMEGA_E_RAD_S, gravitation, gravitation_xyz
-from lvnav.frames import LaunchFrame, R_z, w_IE_I
+from lvnav.frames import LaunchFrame, R_z, rotate_z, w_IE_I
 
 
 class OnboardModel:
@@ -141,9 +139,8 @@ class OnboardModel:
         if self._through_egcs:
             # ICS -> EGCS (the paper's B = R_z(S)), the field, and back (B^T).
             S = self._S0 + OMEGA_E_RAD_S * t_s
-            c, s = math.cos(S), math.sin(S)
-            ge0, ge1, gz_ = gravitation_xyz(c * xi + s * yi, -s * xi + c * yi, zi, self._n_zonal)
-            gx_, gy_ = c * ge0 - s * ge1, s * ge0 + c * ge1
+            ge = gravitation_xyz(*rotate_z(S, (xi, yi, zi)), self._n_zonal)
+            gx_, gy_, gz_ = rotate_z(-S, ge)
         else:
             gx_, gy_, gz_ = gravitation_xyz(xi, yi, zi, self._n_zonal)
         # ICS -> INCS (the paper's A^T).
