@@ -84,7 +84,7 @@ def test_only_flight_quantities_feeds_through_from_the_inputs(vv01, mode):
     truth_state is the attitude command. flight_quantities reads the inputs of the mode."""
     s = copy.deepcopy(vv01)
     s.simulation.plant_mode = mode
-    plant = LaunchVehiclePlant(plant_parameters(s))
+    plant = LaunchVehiclePlant(_params(s))
     read = ({"attitude_command", "engine_command"} if mode == "kinematic" else
             {"tvc_deflection", "roll_torque", "racs_torque", "engine_command"})
     for i in range(plant.num_input_ports()):
