@@ -869,14 +869,18 @@ def correct_attitude(q_AB, phi_A):
 
 def compensate_increments(dv_B, dtheta_B, b_a_B, b_g_B, dt_s: float, k_g_B=None):
     """IMU increments corrected by the bias estimates: (dv - b_a dt, dtheta - b_g dt - k_g dv_x),
-    numpy (3,) each, with k_g the gyros' drift per X_B specific force ((rad/s) / (m/s^2)) times
-    the compensated dv_x (None: no such term).
+    tuples of three floats (the per-sample hot path: plain arithmetic, DESIGN section 11), with
+    k_g the gyros' drift per X_B specific force ((rad/s) / (m/s^2)) times the compensated dv_x
+    (None: no such term).
 
     For the platform: dW_P - b_a dt, and the drift-rate estimate b_g joins the preprocessor's
     expected drift (dOmega += b_g dt).
     """
-    dv = np.asarray(dv_B, dtype=float) - np.asarray(b_a_B, dtype=float) * dt_s
-    dtheta = np.asarray(dtheta_B, dtype=float) - np.asarray(b_g_B, dtype=float) * dt_s
+    dv = (float(dv_B[0]) - float(b_a_B[0]) * dt_s, float(dv_B[1]) - float(b_a_B[1]) * dt_s,
+          float(dv_B[2]) - float(b_a_B[2]) * dt_s)
+    th = (float(dtheta_B[0]) - float(b_g_B[0]) * dt_s, float(dtheta_B[1]) - float(b_g_B[1]) * dt_s,
+          float(dtheta_B[2]) - float(b_g_B[2]) * dt_s)
     if k_g_B is not None:
-        dtheta = dtheta - np.asarray(k_g_B, dtype=float) * dv[0]
-    return dv, dtheta
+        th = (th[0] - float(k_g_B[0]) * dv[0], th[1] - float(k_g_B[1]) * dv[0],
+              th[2] - float(k_g_B[2]) * dv[0])
+    return dv, th

@@ -35,7 +35,7 @@ from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.platform import NAVIGATOR_STATE, PlatformNavigator
 
 PlatformState = NAVIGATOR_STATE.typed()
-_ZERO3 = np.zeros(3)
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
 class PlatformMechanization:

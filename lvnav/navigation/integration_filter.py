@@ -74,7 +74,7 @@ import math
 import numpy as np
 
 from lvnav import messages as msg
-from lvnav.frames import LaunchFrame, quat_to_rotmat
+from lvnav.frames import LaunchFrame
 from lvnav.models.processes import gauss_markov_step
 from lvnav.navigation import ekf
 from lvnav.navigation.gps_pvt import atmospheric_corrections, atmospheric_rates
@@ -143,7 +143,6 @@ class Scheme:
 
     name = ""
     measurement = "solution"  # the GPS input it reads: "solution" (a fix) or "observables"
-    estimates_biases = True
 
     def __init__(self, options: dict):
         self.options = options
@@ -193,7 +192,6 @@ class Uncoupled(Scheme):
     """The INS position and velocity replaced by each GPS fix (module docstring)."""
 
     name = "uncoupled"
-    estimates_biases = False
 
     def fields(self):
         return (("dS_reset_L", 3, "m"),  # the specific force's position and velocity
@@ -740,8 +738,3 @@ class IntegrationFilter:
         """The published 6x6 covariance of (p_L m, v_L m/s)."""
         return self.scheme.output_covariance(st, st.P[:6, :6])
 
-
-def mid_step_rotation(q0, q1) -> np.ndarray:
-    """R_LB at the middle of a step from its two end attitudes (the shorter way)."""
-    qm = q0 + q1 if float(q0 @ q1) >= 0.0 else q1 - q0
-    return quat_to_rotmat(qm / np.linalg.norm(qm))

@@ -344,7 +344,7 @@ class StrapdownMechanization:
         bias and g-sensitivity estimates in st (:func:`lvnav.navigation.ekf.
         compensate_increments`), then :meth:`advance`."""
         dv, dtheta = compensate_increments(u[:3], u[3:6], st.b_a_B, st.b_g_B, h, st.k_g_B)
-        return self.advance(st, tuple(dv.tolist()), tuple(dtheta.tolist()), t, h)
+        return self.advance(st, dv, dtheta, t, h)
 
     def correct(self, st, dp_L, dv_L, phi_L) -> None:
         """Apply estimated errors (truth minus estimate): p_L += dp, v_L += dv (the cycle's start
