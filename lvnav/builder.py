@@ -573,13 +573,14 @@ def add_perfect_navigation(builder: DiagramBuilder, frame: LaunchFrame, *,
 def add_guidance(builder: DiagramBuilder, config: GuidanceConfig, targets: GuidanceTargets,
                  vehicle: NominalVehicle, programme: Programme, frame: LaunchFrame,
                  period_s: float, offset_s: float, upper_stage_ignition_delay_s: float,
-                 max_slew_rate_rad_s: float, *,
+                 max_slew_rate_rad_s: float, *, tick_s: float | None = None,
                  nav_solution: OutputPort | None = None) -> Guidance:
-    """``Guidance`` to ``targets`` (:func:`guidance_targets`) with stage 1's ``programme``."""
+    """``Guidance`` to ``targets`` (:func:`guidance_targets`) with stage 1's ``programme``,
+    its cycle counted in onboard ticks of ``tick_s`` (default: one event per cycle)."""
     guidance = builder.AddNamedSystem(
         "Guidance", Guidance(config, targets, vehicle, programme, frame, period_s, offset_s,
                              upper_stage_ignition_delay_s=upper_stage_ignition_delay_s,
-                             max_slew_rate_rad_s=max_slew_rate_rad_s))
+                             max_slew_rate_rad_s=max_slew_rate_rad_s, tick_s=tick_s))
     _connect(builder, guidance, nav_solution=nav_solution)
     return guidance
 
@@ -840,8 +841,9 @@ def onboard_diagram(scenario: Scenario, frame: LaunchFrame, programme: Programme
             builder, scenario.guidance, guidance_targets(scenario.guidance,
                                                          scenario.target_orbit, frame),
             vehicle, programme, frame, clock.period_s(r.onboard_clock_hz, r.guidance_hz),
-            start + 0.5 * tick, scenario.vehicle.stages[-1].ignition_delay_s,
-            math.radians(scenario.autopilot.racs_max_rate_deg_s), nav_solution=nav_solution)
+            start, scenario.vehicle.stages[-1].ignition_delay_s,
+            math.radians(scenario.autopilot.racs_max_rate_deg_s), tick_s=tick,
+            nav_solution=nav_solution)
         autopilot = add_autopilot(
             builder, scenario.autopilot, vehicle, frame,
             clock.period_s(r.onboard_clock_hz, r.autopilot_hz), start,

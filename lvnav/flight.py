@@ -23,15 +23,16 @@ AFTER_LAST_BURN_S = 5.0
 
 def simulator_for(built: BuiltDiagram) -> Simulator:
     """A ``Simulator`` of the diagram with the plant on the pad at the run's start and the
-    integrator of ``simulation`` (runge_kutta2 in fixed steps of ``max_step_s``, the others
-    error-controlled to ``accuracy``), initialized."""
+    integrator of ``simulation`` (in fixed steps of ``max_step_s`` with ``fixed_step``, and
+    always for runge_kutta2, which has no error estimate; else error-controlled to
+    ``accuracy``), initialized."""
     sim = built.scenario.simulation
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     context.SetTime(built.params.start_time_s)
     built.plant.set_initial_state(built.plant.GetMyMutableContextFromRoot(context))
     integrator = ResetIntegratorFromFlags(simulator, sim.integrator, sim.max_step_s)
-    if sim.integrator == "runge_kutta2":  # no error estimate: fixed steps of max_step_s
+    if sim.fixed_step or sim.integrator == "runge_kutta2":  # runge_kutta2 has no error estimate
         integrator.set_fixed_step_mode(True)
     else:
         integrator.set_target_accuracy(sim.accuracy)

@@ -151,6 +151,7 @@ class Simulation:
     end_time_s: float = 600.0  # extended to 5 s past the last planned upper-stage burn ...
     extend_past_injection: bool = True  # ... unless false: then the run stops at end_time_s
     integrator: str = "runge_kutta3"  # "runge_kutta2", "runge_kutta3" or "runge_kutta5"
+    fixed_step: bool = False  # steps of max_step_s, no error control (runge_kutta2: always)
     accuracy: float = 1e-7  # for the error-controlled integrators
     max_step_s: float = 0.1
     log_period_s: float = 0.5

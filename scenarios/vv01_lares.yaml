@@ -371,7 +371,11 @@ rates:
 simulation:
   plant_mode: six_dof                 # closed loop; "kinematic" flies the open-loop programme
   end_time_s: 3600.0                  # past the AVUM's circularisation burn
+  # The truth in fixed runge_kutta3 steps of the IMU period: every onboard event is on a step
+  # boundary, and the truth at Z9 separation is within 1.4 mm and 0.03 mm/s of runge_kutta5
+  # error-controlled to 1e-10 (tests/flight/test_integrator_convergence.py).
   integrator: runge_kutta3
-  accuracy: 1.0e-7
-  max_step_s: 0.1
+  fixed_step: true
+  max_step_s: 0.01
+  accuracy: 1.0e-7                    # (used only with fixed_step: false)
   log_period_s: 0.5

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 from lvnav import messages as msg
 from lvnav.control.steering import (
@@ -160,9 +160,14 @@ class Guidance(LeafSystem):
         engine_command: ``ENGINE_COMMAND``: the upper stage's throttle (to the plant).
         injection_plan: the ``InjectionPlan`` once computed (None before), for the summary.
 
-    Timing: an unrestricted update at the guidance rate, offset by half an onboard tick from the
-    autopilot's instants so that no two onboard events fall nearly but not exactly together
-    (DESIGN section 10); the autopilot picks up each command at its next sample.
+    Timing: the cycle runs on the onboard clock's grid: an unrestricted update at every onboard
+    tick (``tick_s``) that counts ticks from ``offset_s`` and runs the cycle on every
+    ``period_s / tick_s``-th, doing nothing on the others. (A 10 Hz periodic event of its own
+    would fall at ``k * 0.1``, which differs from the 100 Hz instants ``10 k * 0.01`` in the last
+    bit: tiny extra integration steps and a consumer order that depends on k; DESIGN section 10.)
+    Being unrestricted, the cycle runs before the navigator's discrete update of the same tick,
+    so it flies the solution of the previous tick; the autopilot, discrete, picks up the fresh
+    command at the same tick.
 
     Assumptions: the onboard sequencer knows the nominal staging times; the 3rd stage's burnout
     is detected when the navigated non-gravitational acceleration falls below 0.5 m/s^2 after
@@ -172,7 +177,7 @@ class Guidance(LeafSystem):
     def __init__(self, config: GuidanceConfig, targets: GuidanceTargets,
                  vehicle: NominalVehicle, programme: Programme, frame: LaunchFrame,
                  period_s: float, offset_s: float, *, upper_stage_ignition_delay_s: float,
-                 max_slew_rate_rad_s: float):
+                 max_slew_rate_rad_s: float, tick_s: float | None = None):
         """
         Args:
             config: the guidance settings.
@@ -182,6 +187,8 @@ class Guidance(LeafSystem):
                 ``trajectory``).
             frame: the launch frame L.
             period_s, offset_s: the guidance cycle and its first instant, s.
+            tick_s: the onboard clock's tick, s, of which the cycle is a whole number
+                (default: ``period_s``, one event per cycle).
             upper_stage_ignition_delay_s: burn 1 at the earliest this long after the detected
                 burnout of the 3rd stage, s.
             max_slew_rate_rad_s: the RACS slew rate, for the turn before burn 1.
@@ -218,7 +225,14 @@ class Guidance(LeafSystem):
         self.DeclareAbstractOutputPort(
             "injection_plan", lambda: AbstractValue.Make(None), self._calc_plan,
             prerequisites_of_calc={self.abstract_state_ticket(self._mem)})
-        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, offset_s, self._update)
+        tick_s = period_s if tick_s is None else tick_s
+        self._ticks_per_cycle = round(period_s / tick_s)
+        if self._ticks_per_cycle < 1 or abs(self._ticks_per_cycle * tick_s - period_s) > (
+                1e-9 * period_s):
+            raise ValueError(f"the guidance cycle {period_s} s is not a whole number of "
+                             f"onboard ticks of {tick_s} s")
+        self._tick_s, self._offset_s = tick_s, offset_s
+        self.DeclarePeriodicUnrestrictedUpdateEvent(tick_s, offset_s, self._update)
 
     # -- helpers -----------------------------------------------------------------------------
 
@@ -247,6 +261,8 @@ class Guidance(LeafSystem):
 
     def _update(self, context, state):
         t = context.get_time()
+        if round((t - self._offset_s) / self._tick_s) % self._ticks_per_cycle:
+            return EventStatus.DidNothing()  # a tick between two cycles
         nav = self._nav.Eval(context)
         mem: _Memory = context.get_abstract_state(int(self._mem)).get_value()
         q_old = context.get_discrete_state(self._cmd).get_value()[0:4]

@@ -142,7 +142,8 @@ class LaunchVehiclePlant(LeafSystem):
         flight_quantities: ``FLIGHT_QUANTITIES``: altitude, Mach, dynamic pressure, alpha ...
 
     State: continuous ``STATE`` (23: p, v, q, w, mass and the 9 sensed integrals); discrete
-    (stage index 1..n, fairing attached 1/0), changed only by the timeline's events.
+    (stage index 1..n, fairing attached 1/0) and (the last solid stage lit, 0 on the pad),
+    changed only by the timeline's events.
 
     Evaluation: the model (:func:`evaluate`, composed of the terms in
     :mod:`lvnav.vehicle.dynamics`) runs once per change of time, state or the inputs it reads,
@@ -184,6 +185,7 @@ class LaunchVehiclePlant(LeafSystem):
         # the run's initial state is the default state, so a default context starts on the pad
         self.DeclareContinuousState(BasicVector(np.array(params.initial_state)), 0, 0, _N)
         self._disc = self.DeclareDiscreteState(np.array([1.0, 1.0]))
+        self._lit = self.DeclareDiscreteState(np.array([self._lit_at_start()]))
         # The model is evaluated once per context change, into one cache entry that the
         # derivatives and flight_quantities read. It depends on the inputs that the mode reads;
         # truth_state and sensed_integrals read only the state (and truth_state the attitude
@@ -209,12 +211,16 @@ class LaunchVehiclePlant(LeafSystem):
                                      self._calc_flight,
                                      prerequisites_of_calc={self._eval_cache.ticket()})
         for st in params.timeline.solid_stages:
-            # Ignition and burnout are declared too, so that the integrator steps exactly
-            # onto the thrust table's ends.
-            for t in (st.ignition_s, st.burnout_s):
-                if t > params.start_time_s:
-                    self.DeclarePeriodicUnrestrictedUpdateEvent(_EVENT_PERIOD_S, t,
-                                                                self._no_change)
+            # Ignition is a mode switch of the state (the motor lit), so that the thrust's
+            # jump is on the step boundary for every stage of the step that ends there;
+            # burnout is declared too, so that the integrator steps exactly onto the thrust
+            # table's end.
+            if st.ignition_s > params.start_time_s:
+                self.DeclarePeriodicUnrestrictedUpdateEvent(_EVENT_PERIOD_S, st.ignition_s,
+                                                            self._make_ignition(st.stage))
+            if st.burnout_s > params.start_time_s:
+                self.DeclarePeriodicUnrestrictedUpdateEvent(_EVENT_PERIOD_S, st.burnout_s,
+                                                            self._no_change)
             if st.stage < params.stack.n_stages:
                 self.DeclarePeriodicUnrestrictedUpdateEvent(
                     _EVENT_PERIOD_S, st.separation_s, self._make_separation(st.stage))
@@ -227,15 +233,32 @@ class LaunchVehiclePlant(LeafSystem):
         """Put the run's initial state (the pad at the start time) into ``context``."""
         context.SetContinuousState(np.array(self._p.initial_state))
         context.SetDiscreteState(0, np.array([1.0, 1.0]))
+        context.SetDiscreteState(1, np.array([self._lit_at_start()]))
+
+    def _lit_at_start(self) -> float:
+        """The last solid stage whose motor has ignited at the start time (0: on the pad)."""
+        lit = [st.stage for st in self._p.timeline.solid_stages
+               if st.ignition_s <= self._p.start_time_s]
+        return float(max(lit, default=0))
 
     def _configuration(self, context) -> tuple[int, bool]:
         stage, fairing = context.get_discrete_state(0).get_value().tolist()
         return int(stage), fairing > 0.5
 
+    def _lit_stage(self, context) -> int:
+        return int(context.get_discrete_state(1).get_value()[0])
+
     # -- events --------------------------------------------------------------------------
 
     def _no_change(self, context, state):
         return None
+
+    def _make_ignition(self, stage: int):
+        def ignite(context, state):
+            state.get_mutable_discrete_state(1).SetFromVector(np.array([float(stage)]))
+            return None
+
+        return ignite
 
     def _make_separation(self, stage: int):
         def separate(context, state):
@@ -264,9 +287,10 @@ class LaunchVehiclePlant(LeafSystem):
 
     # -- the model -----------------------------------------------------------------------
 
-    def _commands(self, context, t: float, k: int) -> Commands:
-        """Read the command inputs that the model reads at time ``t`` flying stage ``k``."""
-        if t < 0.0:  # clamped to the pad: no command acts
+    def _commands(self, context, k: int, lit_stage: int) -> Commands:
+        """Read the command inputs that the model reads flying stage ``k`` (none on the pad,
+        before stage 1's ignition)."""
+        if lit_stage == 0:  # clamped to the pad: no command acts
             return Commands()
         solid = k <= len(self._p.motors)
         throttle = 0.0 if solid else float(self._engine.Eval(context)[0])
@@ -281,8 +305,9 @@ class LaunchVehiclePlant(LeafSystem):
         x = context.get_continuous_state_vector().CopyToVector().tolist()
         k, fairing_on = self._configuration(context)
         attitude = self._attitude.Eval(context).tolist() if self._kinematic else x[6:13]
+        lit = self._lit_stage(context)
         value.set_value(evaluate(self._p, t, x, k, fairing_on, attitude,
-                                 self._commands(context, t, k)))
+                                 self._commands(context, k, lit), lit))
 
     def DoCalcTimeDerivatives(self, context, derivatives):  # noqa: N802 (Drake's name)
         xdot = self._eval_cache.Eval(context).xdot
@@ -316,7 +341,7 @@ class LaunchVehiclePlant(LeafSystem):
 
 
 def evaluate(p: PlantParameters, t: float, x: list[float], k: int, fairing_on: bool,
-             attitude: list[float], commands: Commands) -> PlantEvaluation:
+             attitude: list[float], commands: Commands, lit_stage: int) -> PlantEvaluation:
     """The model at one instant: the state derivative and the air data of the flight.
 
     Args:
@@ -327,6 +352,11 @@ def evaluate(p: PlantParameters, t: float, x: list[float], k: int, fairing_on: b
         attitude: ``q_IB`` (normalised here) and ``w_IB_B``, 7 floats: the state's in six_dof
             mode, the ``attitude_command``'s in kinematic mode.
         commands: the command inputs (read only where the model uses them).
+        lit_stage: the last solid stage whose motor has ignited (0: still on the pad). A
+            solid motor thrusts only once lit, a mode of the state switched at the ignition
+            event, not a test of ``t``: the thrust's jump at ignition then falls between
+            integration steps, and the step that ends at the ignition instant sees the motor
+            off at each of its stages (so fixed-step integration keeps its order).
     """
     kinematic = p.mode == "kinematic"
     p_I, v_I = (x[0], x[1], x[2]), (x[3], x[4], x[5])
@@ -335,7 +365,7 @@ def evaluate(p: PlantParameters, t: float, x: list[float], k: int, fairing_on: b
     wx, wy, wz = attitude[4], attitude[5], attitude[6]
     g_I = gravitation_xyz(x[0], x[1], x[2], p.n_zonal) if p.gravity_enabled else (0.0, 0.0, 0.0)
 
-    if t < 0.0:  # clamped to the rotating Earth on the pad
+    if lit_stage == 0:  # clamped to the rotating Earth on the pad, before lift-off
         (wx, wy, wz), a_I, fI, f_B = pad_motion(R_IB, v_I, g_I)
         xdot = [*v_I, *a_I]
         xdot += quat_rate(q0, q1, q2, q3, wx, wy, wz) if not kinematic else [0.0] * 4
@@ -362,8 +392,9 @@ def evaluate(p: PlantParameters, t: float, x: list[float], k: int, fairing_on: b
     n_solid = len(p.motors)
     pressure = (air or VACUUM).pressure_Pa
     if k <= n_solid:
-        burn_time = t - p.timeline.solid_stages[k - 1].ignition_s
-        thrust, mdot = solid_thrust(p.motors[k - 1], burn_time, pressure)
+        if lit_stage == k:
+            burn_time = t - p.timeline.solid_stages[k - 1].ignition_s
+            thrust, mdot = solid_thrust(p.motors[k - 1], burn_time, pressure)
     elif mp > 0.0:
         thrust, mdot = liquid_thrust(commands.throttle, p.liquid_thrust_N, p.liquid_isp_s)
     fbx = fby = fbz = 0.0

@@ -177,3 +177,24 @@ def test_the_scenario_pickles_and_a_run_is_determined_by_its_seed(vv01):
     s.seed += 1
     c = run(s)
     assert not np.array_equal(a.truth, c.truth)
+
+
+def test_every_step_of_the_tight_flight_ends_on_the_onboard_grid(vv01):
+    """DESIGN section 10: the onboard rates coincide bitwise on the 100 Hz clock (guidance
+    counts ticks instead of keeping a 10 Hz event of its own), so every integration step of the
+    closed loop ends on a 10 ms instant, except the Analysis monitors' instants (half an INS
+    sample after a log instant, by design). Checked over the first 2.5 s after lift-off, which
+    hold 25 guidance cycles and 3 GPS epochs."""
+    from lvnav.flight import simulator_for
+
+    s = copy.deepcopy(vv01)
+    s.integration = "tight"
+    built = build_diagram(s)
+    simulator = simulator_for(built)
+    ends = []
+    simulator.set_monitor(lambda context: ends.append(context.get_time()))
+    simulator.AdvanceTo(2.5)
+    off_grid = [t for t in ends if t != round(t / 0.01) * 0.01]
+    monitors = [0.005 + 0.5 * k for k in range(6)]
+    assert len(ends) > 250
+    assert off_grid == [t for t in monitors if t <= 2.5]

@@ -74,7 +74,8 @@ def test_ports_and_state_sizes(vv01):
     assert plant.get_output_port(2).size() == msg.FLIGHT_QUANTITIES.size
     ctx = plant.CreateDefaultContext()
     assert ctx.num_continuous_states() == STATE.size == 23
-    assert ctx.num_discrete_state_groups() == 1
+    assert ctx.num_discrete_state_groups() == 2  # (stage, fairing) and the last stage lit
+    assert ctx.get_discrete_state(1).get_value().tolist() == [1.0]  # P80 lit at lift-off
 
 
 @pytest.mark.parametrize("mode", ["six_dof", "kinematic"])
