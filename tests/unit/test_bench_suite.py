@@ -1,0 +1,186 @@
+"""The benchmark suite's own logic (benchmarks/suite.py), without flying anything.
+
+Validated: ``compare`` on two hand-made result files (the speed-up old / new of the CPU and wall
+medians, import_build's phases, a case missing from one file, a failed case, a different
+simulated time); the input it refuses (a missing file, a file that is not JSON, a JSON that is
+not a suite result, a bad field, an unknown case, a bad repeat count, a missing output folder, a
+folder that is not an lvnav tree), each with one error line and exit status 2, before anything
+runs; the reading of ``lvnav run --help`` for a figure switch; and that a child's CPU time counts
+the processes it waited for (a campaign's workers).
+"""
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SUITE_PY = ROOT / "benchmarks" / "suite.py"
+
+_spec = importlib.util.spec_from_file_location("bench_suite", SUITE_PY)
+suite = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = suite  # benchmarks/ is not a package; its dataclasses need the module
+_spec.loader.exec_module(suite)
+
+
+def _entry(cpu, wall, sim=None, **extra):
+    e = {"repeats": 3, "cpu_s": {"median": cpu, "min": cpu, "max": cpu, "runs": [cpu] * 3},
+         "wall_s": {"median": wall, "min": wall, "max": wall, "runs": [wall] * 3}, **extra}
+    if sim is not None:
+        e["sim_time_s"] = sim
+    return e
+
+
+def _phase(x):
+    return {"median": x, "min": x, "max": x, "runs": [x]}
+
+
+def _result(cases, commit="a" * 40):
+    return {"suite": suite.SUITE, "schema": suite.SCHEMA, "complete": True,
+            "date": "2026-01-01T00:00:00+00:00", "git": {"commit": commit, "dirty": False},
+            "machine": {"cpus": 2}, "repeat": 3, "repeat_long": 1, "cases": cases}
+
+
+@pytest.fixture
+def files(tmp_path):
+    old = _result({
+        "ins_525": _entry(50.0, 60.0, sim=525.0),
+        "tight_525": _entry(90.0, 100.0, sim=525.0),
+        "import_build": _entry(5.0, 8.0, phases={"import_wall_s": _phase(2.0),
+                                                 "import_cpu_s": _phase(1.5),
+                                                 "build_wall_s": _phase(5.0),
+                                                 "build_cpu_s": _phase(3.0)}),
+        "reference_orbit": _entry(300.0, 320.0, sim=3700.0),
+        "campaign_tight_20": {"error": "exit status 1: boom"},
+    })
+    new = _result({
+        "ins_525": _entry(25.0, 40.0, sim=525.0),
+        "tight_525": _entry(120.0, 80.0, sim=525.0),
+        "import_build": _entry(4.0, 10.0, phases={"import_wall_s": _phase(1.0),
+                                                  "import_cpu_s": _phase(0.5),
+                                                  "build_wall_s": _phase(4.0),
+                                                  "build_cpu_s": _phase(2.0)}),
+        "reference_orbit": _entry(310.0, 330.0, sim=3600.0),
+        "campaign_tight_20": _entry(400.0, 250.0, sim=10500.0),
+        "figures": _entry(100.0, 110.0, sim=525.0),
+    }, commit="b" * 40)
+    paths = tmp_path / "old.json", tmp_path / "new.json"
+    for path, data in zip(paths, (old, new), strict=True):
+        path.write_text(json.dumps(data))
+    return paths
+
+
+def test_compare_speedups_are_old_over_new(files):
+    rows = {r["case"]: r for r in suite.compare_rows(*map(suite.load_result, map(str, files)))}
+    assert rows["ins_525"]["cpu_speedup"] == pytest.approx(2.0)
+    assert rows["ins_525"]["wall_speedup"] == pytest.approx(1.5)
+    assert rows["tight_525"]["cpu_speedup"] == pytest.approx(0.75)  # slower in CPU
+    assert rows["tight_525"]["wall_speedup"] == pytest.approx(1.25)
+    assert rows["ins_525"]["note"] == rows["tight_525"]["note"] == ""
+    assert rows["  import"]["cpu_speedup"] == pytest.approx(3.0)
+    assert rows["  import"]["wall_speedup"] == pytest.approx(2.0)
+    assert rows["  build"]["cpu_speedup"] == pytest.approx(1.5)
+    assert rows["import_build"]["wall_speedup"] == pytest.approx(0.8)
+
+
+def test_compare_flags_missing_failed_and_different_cases(files):
+    rows = {r["case"]: r for r in suite.compare_rows(*map(suite.load_result, map(str, files)))}
+    assert rows["figures"]["note"] == "missing in old"
+    assert rows["figures"]["cpu_old"] is None and rows["figures"]["cpu_speedup"] is None
+    assert rows["figures"]["cpu_new"] == 100.0
+    assert rows["campaign_tight_20"]["note"].startswith("failed in old: exit status 1")
+    assert rows["campaign_tight_20"]["wall_speedup"] is None
+    assert "simulated time differs" in rows["reference_orbit"]["note"]
+    order = [r["case"] for r in suite.compare_rows(*map(suite.load_result, map(str, files)))]
+    assert order.index("ins_525") < order.index("tight_525") < order.index("figures")
+
+
+def test_compare_prints_the_table(files, capsys):
+    assert suite.main(["compare", str(files[0]), str(files[1])]) == 0
+    out = capsys.readouterr().out
+    lines = {line.split()[0]: line for line in out.splitlines()[4:] if line.strip()}
+    assert lines["ins_525"].split()[1:7] == ["50.00", "25.00", "2.00", "60.00", "40.00", "1.50"]
+    assert lines["figures"].split()[1:7] == ["-", "100.00", "-", "-", "110.00", "-"]
+    assert lines["figures"].endswith("missing in old")
+    assert "aaaaaaaaaaaa" in out and "bbbbbbbbbbbb" in out
+
+
+def _cli(*args, cwd=None):
+    return subprocess.run([sys.executable, str(SUITE_PY), *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=60)
+
+
+def _one_error_line(done, *words):
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("suite.py: error: "), done.stderr
+    assert "Traceback" not in done.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+def test_compare_refuses_bad_files(tmp_path, files):
+    good = str(files[0])
+    _one_error_line(_cli("compare", str(tmp_path / "nope.json"), good), "nope.json",
+                    "no such file")
+    garbage = tmp_path / "garbage.json"
+    garbage.write_text("{not json")
+    _one_error_line(_cli("compare", good, str(garbage)), "garbage.json", "not JSON")
+    other = tmp_path / "summary.json"
+    other.write_text(json.dumps({"sim_time_s": 525.0}))
+    _one_error_line(_cli("compare", good, str(other)), "summary.json", "'suite'")
+    bad = _result({"ins_525": {"cpu_s": {"median": "fast"}, "wall_s": {"median": 1.0}}})
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    _one_error_line(_cli("compare", str(tmp_path / "bad.json"), good), "bad.json",
+                    "cases.ins_525.cpu_s.median")
+    _one_error_line(_cli("compare", good), "new")
+
+
+def test_run_refuses_bad_arguments_before_running_anything(tmp_path):
+    out = str(tmp_path / "bench.json")
+    _one_error_line(_cli("run", "-o", out, "--only", "ins_525,warp"), "--only", "warp")
+    _one_error_line(_cli("run", "-o", out, "--profile", "warp"), "--profile", "warp")
+    _one_error_line(_cli("run", "-o", out, "--repeat", "0"), "--repeat")
+    _one_error_line(_cli("run", "-o", str(tmp_path / "no" / "b.json")), "does not exist")
+    _one_error_line(_cli("run", "-o", out, "--tree", str(tmp_path)), "not an lvnav tree")
+    _one_error_line(_cli("run", "-o", out, "--repeat", "many"), "--repeat")
+    _one_error_line(_cli("run", "--only", "import"), "-o")
+    assert not Path(out).exists()
+
+
+@pytest.mark.parametrize("help_text, off, on", [
+    ("  --quiet   no progress\n  -o OUTPUT", None, None),
+    ("  --no-figures  skip the figures\n", ["--no-figures"], []),
+    ("  --figures, --no-figures  draw the figures\n", ["--no-figures"], ["--figures"]),
+    ("  --figures   draw the figures (off by default)\n", [], ["--figures"]),
+    ("  --figures-dir DIR  where\n", None, None),
+])
+def test_figure_switch_is_read_from_the_help(help_text, off, on):
+    switch = suite.figure_switch(help_text)
+    if off is None:
+        assert switch is None
+    else:
+        assert switch == {"off": off, "on": on}
+
+
+def test_child_cpu_counts_the_processes_it_waited_for(tmp_path):
+    burn = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.3: pass\n"
+    code = f"import subprocess, sys; subprocess.run([sys.executable, '-c', {burn!r}], check=True)"
+    t = suite.time_child([sys.executable, "-c", code], tmp_path, dict(os.environ), tmp_path)
+    assert t["returncode"] == 0, t["stderr"]
+    assert t["cpu_s"] >= 0.3  # the grandchild's 0.3 s, which the child itself did not spend
+    assert t["wall_s"] >= 0.3
+
+
+def test_stats_and_atomic_write(tmp_path):
+    s = suite.stats([3.0, 1.0, 2.0, 10.0])
+    assert (s["median"], s["min"], s["max"]) == (2.5, 1.0, 10.0)
+    path = tmp_path / "r.json"
+    suite.write_json_atomic(path, {"x": 1})
+    suite.write_json_atomic(path, {"x": 2})
+    assert json.loads(path.read_text()) == {"x": 2}
+    assert [p.name for p in tmp_path.iterdir()] == ["r.json"]
