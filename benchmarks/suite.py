@@ -506,7 +506,8 @@ def _describe(label: str, path: str, data: dict) -> str:
 
 
 def _fmt(x: float | None, spec: str) -> str:
-    return "-" if x is None else format(x, spec)
+    """``x`` formatted with ``spec`` ("9.2f"), or "-" in the same width."""
+    return format(x, spec) if x is not None else "-".rjust(int(spec.split(".")[0]))
 
 
 def _compare(args) -> int:

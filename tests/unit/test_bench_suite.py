@@ -5,8 +5,10 @@ medians, import_build's phases, a case missing from one file, a failed case, a d
 simulated time); the input it refuses (a missing file, a file that is not JSON, a JSON that is
 not a suite result, a bad field, an unknown case, a bad repeat count, a missing output folder, a
 folder that is not an lvnav tree), each with one error line and exit status 2, before anything
-runs; the reading of ``lvnav run --help`` for a figure switch; and that a child's CPU time counts
-the processes it waited for (a campaign's workers).
+runs; the reading of ``lvnav run --help`` for a figure switch; that a child's CPU time counts
+the processes it waited for (a campaign's workers); and ``run`` and ``--profile`` end to end on a
+stand-in tree whose ``lvnav`` command only writes the files a run or a campaign leaves, in no
+time (the commands it is given, in its folder, the simulated times read back, a failed case).
 """
 
 import importlib.util
@@ -102,10 +104,11 @@ def test_compare_flags_missing_failed_and_different_cases(files):
 def test_compare_prints_the_table(files, capsys):
     assert suite.main(["compare", str(files[0]), str(files[1])]) == 0
     out = capsys.readouterr().out
-    lines = {line.split()[0]: line for line in out.splitlines()[4:] if line.strip()}
+    lines = {line.split()[0]: line for line in out.splitlines()[3:] if line.strip()}
     assert lines["ins_525"].split()[1:7] == ["50.00", "25.00", "2.00", "60.00", "40.00", "1.50"]
     assert lines["figures"].split()[1:7] == ["-", "100.00", "-", "-", "110.00", "-"]
     assert lines["figures"].endswith("missing in old")
+    assert lines["figures"].index("missing") == lines["case"].index("note")  # the columns align
     assert "aaaaaaaaaaaa" in out and "bbbbbbbbbbbb" in out
 
 
@@ -184,3 +187,114 @@ def test_stats_and_atomic_write(tmp_path):
     suite.write_json_atomic(path, {"x": 2})
     assert json.loads(path.read_text()) == {"x": 2}
     assert [p.name for p in tmp_path.iterdir()] == ["r.json"]
+
+
+FAKE_CLI = """\
+import argparse, json, sys
+from pathlib import Path
+
+p = argparse.ArgumentParser(prog="lvnav")
+sub = p.add_subparsers(dest="command", required=True)
+run = sub.add_parser("run")
+mc = sub.add_parser("montecarlo")
+for sp in (run, mc):
+    sp.add_argument("scenario")
+    sp.add_argument("--set", action="append", default=[])
+    sp.add_argument("-o")
+    sp.add_argument("--quiet", action="store_true")
+run.add_argument("--seed", type=int)
+run.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+for flag in ("--runs", "--first-seed", "--workers"):
+    mc.add_argument(flag, type=int)
+a = p.parse_args()
+with open("calls.log", "a") as log:  # in the working directory: the tree
+    log.write(json.dumps(sys.argv[1:]) + "\\n")
+if "integration=none" in a.set and Path("fail_ins").exists():
+    sys.exit("lvnav: error: the INS flight broke")
+end = [float(s.split("=")[1]) for s in a.set if s.startswith("simulation.end_time_s=")]
+out = Path(a.o)
+out.mkdir(parents=True)
+if a.command == "run":
+    (out / "summary.json").write_text(json.dumps({"sim_time_s": end[0] if end else 3700.0}))
+else:
+    (out / "runs").mkdir()
+    for seed in range(a.first_seed, a.first_seed + a.runs):
+        record = {"seed": seed, "summary": {"sim_time_s": end[0]}}
+        (out / "runs" / f"seed_{seed:06d}.json").write_text(json.dumps(record))
+"""
+
+
+@pytest.fixture
+def fake_tree(tmp_path):
+    tree = tmp_path / "tree"
+    (tree / "lvnav").mkdir(parents=True)
+    (tree / "scenarios").mkdir()
+    (tree / "scenarios" / "vv01_lares.yaml").write_text("name: stand-in\n")
+    (tree / "lvnav" / "__init__.py").write_text("")
+    (tree / "lvnav" / "cli.py").write_text(FAKE_CLI)
+    (tree / "lvnav" / "diagram.py").write_text("def build_diagram(scenario):\n    return None\n")
+    (tree / "lvnav" / "scenario.py").write_text(
+        "def load_scenario(path, overrides, seed):\n    return open(path).read()\n")
+    return tree
+
+
+def _calls(tree):
+    return [json.loads(line) for line in (tree / "calls.log").read_text().splitlines()]
+
+
+def test_run_end_to_end_on_a_stand_in_tree(fake_tree, tmp_path):
+    out = tmp_path / "bench.json"
+    done = _cli("run", "-o", str(out), "--tree", str(fake_tree), "--repeat", "2")
+    assert done.returncode == 0, done.stderr
+    result = suite.load_result(str(out))
+    assert result["complete"] and result["tree"] == str(fake_tree)
+    assert list(result["cases"]) == list(suite.CASES)
+    assert result["figures"]["switch"] == {"off": ["--no-figures"], "on": []}
+    cases = result["cases"]
+    for name, case in cases.items():
+        long = name in ("reference_orbit", "campaign_tight_20")
+        assert case["repeats"] == (1 if long else 2), name
+        assert len(case["cpu_s"]["runs"]) == case["repeats"]
+        assert case["cpu_s"]["min"] <= case["cpu_s"]["median"] <= case["cpu_s"]["max"]
+    assert cases["ins_525"]["sim_time_s"] == 525.0
+    assert cases["reference_orbit"]["sim_time_s"] == 3700.0
+    assert cases["campaign_tight_20"]["sim_time_s"] == 20 * 525.0
+    assert cases["campaign_tight_20"]["runs"] == 20
+    assert cases["tight_525"]["real_time_factor_cpu"] == pytest.approx(
+        525.0 / cases["tight_525"]["cpu_s"]["median"])
+    assert "sim_time_s" not in cases["import"]
+    assert set(cases["import_build"]["phases"]) == {
+        f"{p}_{k}_s" for p in suite.PHASES for k in ("wall", "cpu")}
+    assert cases["tight_525"]["figures"] == "not drawn"
+    assert cases["figures"]["figures"] == "drawn"
+    assert "drawing_cpu_s" in result["figures"]
+    calls = _calls(fake_tree)  # what the stand-in lvnav was given, flight by flight
+    flights = [c for c in calls if c[0] == "run"]
+    assert len(flights) == 2 + 2 + 2 + 1
+    assert sum("--no-figures" in c for c in flights) == 2 + 2 + 1  # all but the figures case
+    campaign = [c for c in calls if c[0] == "montecarlo"]
+    assert len(campaign) == 1 and campaign[0][campaign[0].index("--workers") + 1] == "2"
+
+
+def test_a_failed_case_is_recorded_and_the_others_run(fake_tree, tmp_path):
+    (fake_tree / "fail_ins").touch()
+    out = tmp_path / "bench.json"
+    done = _cli("run", "-o", str(out), "--tree", str(fake_tree), "--repeat", "1",
+                "--only", "ins_525,tight_525")
+    assert done.returncode == 1
+    assert "ins_525" in done.stderr.strip().splitlines()[-1]
+    cases = suite.load_result(str(out))["cases"]
+    assert cases["ins_525"]["error"] == "exit status 1: lvnav: error: the INS flight broke"
+    assert cases["tight_525"]["sim_time_s"] == 525.0
+
+
+def test_profile_writes_the_stats_beside_the_json(fake_tree, tmp_path):
+    out = tmp_path / "bench.json"
+    done = _cli("run", "-o", str(out), "--tree", str(fake_tree), "--profile",
+                "campaign_tight_20")
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "bench.campaign_tight_20.pstats").is_file()
+    assert "tottime" in done.stdout and "10500 s simulated" in done.stdout
+    assert not out.exists()  # a profile times nothing
+    (call,) = _calls(fake_tree)
+    assert call[call.index("--workers") + 1] == "0"  # the runs in the profiled process
