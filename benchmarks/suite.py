@@ -248,8 +248,11 @@ def describe_tree(tree: Path, python: str) -> dict:
     """What the JSON records about the tree and the interpreter; checks that the tree's lvnav
     is the one imported."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    done = subprocess.run([python, "-c", PREFLIGHT], cwd=tree, env=env, capture_output=True,
-                          text=True)
+    try:
+        done = subprocess.run([python, "-c", PREFLIGHT], cwd=tree, env=env, capture_output=True,
+                              text=True)
+    except OSError as e:
+        raise BadInput(f"--python {python}: does not run ({e.strerror or e})") from None
     if done.returncode != 0:
         raise BadInput(f"{tree}: lvnav does not import there ({_last_line(done.stderr)})")
     info = json.loads(_last_line(done.stdout))
@@ -342,7 +345,10 @@ def _run(args) -> int:
               "repeat": args.repeat, "repeat_long": args.repeat_long,
               "long_cases": [n for n, c in CASES.items() if c.long],
               "figures": figures, "cases": {}, "skipped": skipped}
-    write_json_atomic(out, result)
+    try:
+        write_json_atomic(out, result)
+    except OSError as e:
+        raise BadInput(f"{args.output}: cannot be written ({e.strerror or e})") from None
     failed = []
     for name in names:
         case = CASES[name]
@@ -441,11 +447,21 @@ def load_result(path: str) -> dict:
         if "error" in entry:
             continue
         for key in ("cpu_s", "wall_s"):
-            value = entry.get(key, {}).get("median") if isinstance(entry.get(key), dict) else None
-            if not isinstance(value, int | float) or isinstance(value, bool) or value <= 0:
-                raise BadInput(f"{path}: the field cases.{name}.{key}.median is missing or not a"
-                               " positive number")
+            _check_median(path, f"cases.{name}.{key}", entry.get(key))
+        phases = entry.get("phases", {})
+        if not isinstance(phases, dict):
+            raise BadInput(f"{path}: the field cases.{name}.phases is not an object")
+        for key, value in phases.items():
+            _check_median(path, f"cases.{name}.phases.{key}", value, positive=False)
     return data
+
+
+def _check_median(path: str, field: str, value, positive: bool = True) -> None:
+    median = value.get("median") if isinstance(value, dict) else None
+    if (not isinstance(median, int | float) or isinstance(median, bool)
+            or median < 0 or (positive and median == 0)):
+        raise BadInput(f"{path}: the field {field}.median is missing or not a "
+                       f"{'positive' if positive else 'non-negative'} number")
 
 
 def _ratio(old: float | None, new: float | None) -> float | None:

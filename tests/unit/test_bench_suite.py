@@ -140,6 +140,10 @@ def test_compare_refuses_bad_files(tmp_path, files):
     (tmp_path / "bad.json").write_text(json.dumps(bad))
     _one_error_line(_cli("compare", str(tmp_path / "bad.json"), good), "bad.json",
                     "cases.ins_525.cpu_s.median")
+    bad["cases"]["ins_525"] = _entry(1.0, 1.0, phases={"build_cpu_s": [0.5]})
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    _one_error_line(_cli("compare", good, str(tmp_path / "bad.json")), "bad.json",
+                    "cases.ins_525.phases.build_cpu_s")
     _one_error_line(_cli("compare", good), "new")
 
 
@@ -152,6 +156,7 @@ def test_run_refuses_bad_arguments_before_running_anything(tmp_path):
     _one_error_line(_cli("run", "-o", out, "--tree", str(tmp_path)), "not an lvnav tree")
     _one_error_line(_cli("run", "-o", out, "--repeat", "many"), "--repeat")
     _one_error_line(_cli("run", "--only", "import"), "-o")
+    _one_error_line(_cli("run", "-o", out, "--python", str(tmp_path / "nopython")), "--python")
     assert not Path(out).exists()
 
 
