@@ -23,7 +23,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from lvnav.diagram import plant_parameters  # noqa: E402
+from lvnav.builder import plant_parameters  # noqa: E402
 from lvnav.scenario import load_scenario  # noqa: E402
 from lvnav.vehicle.plant import LaunchVehiclePlant  # noqa: E402
 
@@ -72,7 +72,8 @@ def main() -> int:
     p.add_argument("--json", help="write the figures to this file")
     args = p.parse_args()
     scenario = load_scenario(args.scenario, ["simulation.plant_mode=six_dof"])
-    params = plant_parameters(scenario)
+    params = plant_parameters(scenario.vehicle, scenario.environment, scenario.dispersions,
+                              scenario.launch, scenario.simulation.plant_mode, scenario.seed)
     plant = LaunchVehiclePlant(params)
     regimes = {"first_stage_burn_10km": (30.0, 10e3, 1), "upper_stage_coast": (600.0, 500e3, 4)}
     figures = {}
