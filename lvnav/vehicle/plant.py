@@ -12,8 +12,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from lvnav import messages as msg
 from lvnav.earth import A_M, OMEGA_E_RAD_S, gravitation_xyz
@@ -94,7 +93,7 @@ class Commands(NamedTuple):
 
 
 class PlantEvaluation(NamedTuple):
-    """The model evaluated at one instant (the plant's cache entry)."""
+    """The model evaluated at one instant."""
 
     xdot: tuple[float, ...]  # the time derivative of ``STATE``
     geodetic: tuple[float, float, float] | None  # (lat, inertial lon, h) if computed, rad, m
@@ -106,9 +105,6 @@ class PlantEvaluation(NamedTuple):
     alpha_yaw: float  # rad
     thrust: float  # delivered, N
     density: float  # dispersed, kg/m^3 (0 above the aerodynamic ceiling)
-
-
-_NO_EVALUATION = PlantEvaluation((0.0,) * _N, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 class LaunchVehiclePlant(LeafSystem):
@@ -146,10 +142,11 @@ class LaunchVehiclePlant(LeafSystem):
     changed only by the timeline's events.
 
     Evaluation: the model (:func:`evaluate`, composed of the terms in
-    :mod:`lvnav.vehicle.dynamics`) runs once per change of time, state or the inputs it reads,
-    into one cache entry; the derivatives and ``flight_quantities`` read it. ``truth_state``
-    and ``sensed_integrals`` read the state alone, so they have no direct feedthrough (in
-    kinematic mode ``truth_state`` reads ``attitude_command``).
+    :mod:`lvnav.vehicle.dynamics`) runs for each derivative the integrator asks for (each stage
+    of a step is a new state, so a cache entry shared with the outputs would never be reused;
+    Drake caches the derivatives themselves) and for ``flight_quantities`` when it is read (at
+    the log instants). ``truth_state`` and ``sensed_integrals`` read the state alone, so they
+    have no direct feedthrough (in kinematic mode ``truth_state`` reads ``attitude_command``).
 
     Model:
         - translation in I: ``dv/dt = g(p) + R_IB (F_thrust + F_aero) / m``, with the zonal
@@ -186,18 +183,13 @@ class LaunchVehiclePlant(LeafSystem):
         self.DeclareContinuousState(BasicVector(np.array(params.initial_state)), 0, 0, _N)
         self._disc = self.DeclareDiscreteState(np.array([1.0, 1.0]))
         self._lit = self.DeclareDiscreteState(np.array([self._lit_at_start()]))
-        # The model is evaluated once per context change, into one cache entry that the
-        # derivatives and flight_quantities read. It depends on the inputs that the mode reads;
-        # truth_state and sensed_integrals read only the state (and truth_state the attitude
-        # command in kinematic mode), so the closed loop has no algebraic loop through the plant.
+        # The derivatives and flight_quantities evaluate the model; flight_quantities depends
+        # on the inputs that the mode reads; truth_state and sensed_integrals read only the
+        # state (and truth_state the attitude command in kinematic mode), so the closed loop has
+        # no algebraic loop through the plant.
         commands = ((self._attitude, self._engine) if self._kinematic else
                     (self._tvc, self._roll, self._racs, self._engine))
         now = {self.time_ticket(), self.xc_ticket(), self.xd_ticket()}
-        self._eval_cache = self.DeclareCacheEntry(
-            "model evaluation",
-            ValueProducer(allocate=AbstractValue.Make(_NO_EVALUATION).Clone,
-                          calc=self._calc_evaluation),
-            now | {self.input_port_ticket(port.get_index()) for port in commands})
         truth = now | ({self.input_port_ticket(self._attitude.get_index())}
                        if self._kinematic else set())
         self.DeclareVectorOutputPort("truth_state", BasicVector(msg.TRUTH_STATE.size),
@@ -209,7 +201,9 @@ class LaunchVehiclePlant(LeafSystem):
         self.DeclareVectorOutputPort("flight_quantities",
                                      BasicVector(msg.FLIGHT_QUANTITIES.size),
                                      self._calc_flight,
-                                     prerequisites_of_calc={self._eval_cache.ticket()})
+                                     prerequisites_of_calc=now | {
+                                         self.input_port_ticket(port.get_index())
+                                         for port in commands})
         for st in params.timeline.solid_stages:
             # Ignition is a mode switch of the state (the motor lit), so that the thrust's
             # jump is on the step boundary for every stage of the step that ends there;
@@ -300,18 +294,17 @@ class LaunchVehiclePlant(LeafSystem):
                         throttle, tuple(self._racs.Eval(context).tolist()),
                         float(self._roll.Eval(context)[0]))
 
-    def _calc_evaluation(self, context, value) -> None:
-        t = context.get_time()
+    def evaluation(self, context) -> PlantEvaluation:
+        """The model (:func:`evaluate`) at ``context``: the derivatives and air data."""
         x = context.get_continuous_state_vector().CopyToVector().tolist()
         k, fairing_on = self._configuration(context)
         attitude = self._attitude.Eval(context).tolist() if self._kinematic else x[6:13]
         lit = self._lit_stage(context)
-        value.set_value(evaluate(self._p, t, x, k, fairing_on, attitude,
-                                 self._commands(context, k, lit), lit))
+        return evaluate(self._p, context.get_time(), x, k, fairing_on, attitude,
+                        self._commands(context, k, lit), lit)
 
     def DoCalcTimeDerivatives(self, context, derivatives):  # noqa: N802 (Drake's name)
-        xdot = self._eval_cache.Eval(context).xdot
-        derivatives.get_mutable_vector().SetFromVector(np.array(xdot))
+        derivatives.get_mutable_vector().SetFromVector(np.array(self.evaluation(context).xdot))
 
     # -- outputs -------------------------------------------------------------------------
 
@@ -337,7 +330,7 @@ class LaunchVehiclePlant(LeafSystem):
     def _calc_flight(self, context, output):
         x = context.get_continuous_state_vector().CopyToVector().tolist()
         output.SetFromVector(np.array(flight_quantities(
-            self._p, context.get_time(), x, self._eval_cache.Eval(context))))
+            self._p, context.get_time(), x, self.evaluation(context))))
 
 
 def evaluate(p: PlantParameters, t: float, x: list[float], k: int, fairing_on: bool,

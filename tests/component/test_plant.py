@@ -98,17 +98,10 @@ def test_only_flight_quantities_feeds_through_from_the_inputs(vv01, mode):
         assert through == expected, name
 
 
-def test_the_model_is_evaluated_once_for_the_derivatives_and_the_outputs(vv01, monkeypatch):
-    """One cache entry: the derivatives and flight_quantities at one context share one
-    evaluation, and a new state makes a new one."""
-    calls = []
-    evaluate = LaunchVehiclePlant._calc_evaluation
-
-    def counted(self, context, value):
-        calls.append(context.get_time())
-        evaluate(self, context, value)
-
-    monkeypatch.setattr(LaunchVehiclePlant, "_calc_evaluation", counted)
+def test_flight_quantities_are_the_model_that_the_derivatives_integrate(vv01):
+    """The derivatives and flight_quantities evaluate the same model at one context: the
+    mass flow the derivatives integrate is the one of the thrust the output reports, and
+    both follow a new state."""
     params = _six_dof(vv01)
     plant = LaunchVehiclePlant(params)
     ctx = plant.CreateDefaultContext()
@@ -116,13 +109,12 @@ def test_the_model_is_evaluated_once_for_the_derivatives_and_the_outputs(vv01, m
     _fixed_inputs(plant, ctx)
     xdot = plant.EvalTimeDerivatives(ctx).CopyToVector()
     fq = plant.GetOutputPort("flight_quantities").Eval(ctx)
-    plant.GetOutputPort("truth_state").Eval(ctx)
-    assert calls == [10.0]
-    assert fq[msg.FLIGHT_QUANTITIES.index("thrust")] > 0.0 and xdot[STATE.index("mass")] < 0.0
+    ev = plant.evaluation(ctx)
+    assert fq[msg.FLIGHT_QUANTITIES.index("thrust")] == ev.thrust > 0.0
+    assert xdot.tolist() == list(ev.xdot) and xdot[STATE.index("mass")] < 0.0
     ctx.SetContinuousState(np.array(params.initial_state) * (1.0 + 1e-9))
-    plant.GetOutputPort("flight_quantities").Eval(ctx)
-    plant.EvalTimeDerivatives(ctx)
-    assert calls == [10.0, 10.0]
+    assert plant.EvalTimeDerivatives(ctx).CopyToVector().tolist() == list(
+        plant.evaluation(ctx).xdot) != xdot.tolist()
 
 
 def test_coasting_orbit_keeps_its_energy_over_one_orbit(vv01):
