@@ -41,12 +41,21 @@ the grade (zero sigmas included), so switching one term off never shifts the dra
 ``w_a (3), w_g (3), Markov accelerometer (3), Markov gyro (3)``, and
 :func:`corrupt_increment_sequence` draws the same numbers for n samples at once (the same stream
 from the same generator), so a loop of the first equals the second.
+
+Two forms of one sample: the numpy :func:`corrupt_increments` (and its vectorized
+:func:`corrupt_increment_sequence`: the alignment and the analyses), and
+:func:`corrupt_increments_floats` on plain floats, the IMU's per-sample path (DESIGN section 11),
+with the errors flattened once by :func:`imu_error_floats` and the 12 normals given. The float
+form does every elementwise step in the numpy form's order, so the Markov states are bitwise
+equal; its matrix products are left-to-right sums, where numpy's (BLAS) may fuse multiply-adds
+in another order, so the increments agree to rounding (a test holds both).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -174,6 +183,89 @@ def corrupt_increments(dv_B, dtheta_B, dt: float, errors: ImuErrors, state,
     new_state = np.concatenate([e.accel_markov.step(markov_a, dt, w[6:9]),
                                 e.gyro_markov.step(markov_g, dt, w[9:12])])
     return dv_S, dtheta_S, new_state
+
+
+class ImuErrorFloats(NamedTuple):
+    """:class:`ImuErrors` as plain floats, for :func:`corrupt_increments_floats` (SI units).
+
+    The matrices are row-major 9-tuples (``M_a[i][j]`` is element ``3 i + j``); the Gauss-Markov
+    processes are their (sigma, time constant) pairs.
+    """
+
+    M_a: tuple
+    M_g: tuple
+    G_g: tuple
+    bias_accel_S: tuple
+    bias_gyro_S: tuple
+    vrw_m_s_per_sqrt_s: float
+    arw_rad_per_sqrt_s: float
+    accel_markov_sigma: float
+    accel_markov_time_s: float
+    gyro_markov_sigma: float
+    gyro_markov_time_s: float
+
+
+def imu_error_floats(errors: ImuErrors) -> ImuErrorFloats:
+    """The run's errors flattened to floats, once, for the per-sample float path."""
+    def flat(a):
+        return tuple(float(x) for x in np.asarray(a, dtype=float).ravel())
+
+    e = errors
+    return ImuErrorFloats(flat(e.M_a), flat(e.M_g), flat(e.G_g), flat(e.bias_accel_S),
+                          flat(e.bias_gyro_S), float(e.vrw_m_s_per_sqrt_s),
+                          float(e.arw_rad_per_sqrt_s), float(e.accel_markov.sigma),
+                          float(e.accel_markov.time_constant_s), float(e.gyro_markov.sigma),
+                          float(e.gyro_markov.time_constant_s))
+
+
+def corrupt_increments_floats(dv_B, dtheta_B, dt: float, c: ImuErrorFloats, state, w):
+    """:func:`corrupt_increments` on plain floats, with the sample's 12 normals given.
+
+    The same arithmetic in the same order, term by term (the Markov step is
+    :meth:`lvnav.models.processes.GaussMarkov.step`'s), except the matrix products, written as
+    left-to-right sums ``m_i0 x_0 + m_i1 x_1 + m_i2 x_2``: equal to numpy's to rounding (the
+    module docstring).
+
+    Args:
+        dv_B, dtheta_B: the true increments, m/s and rad, three floats each.
+        dt: the sample's length, s.
+        c: the run's errors as floats (:func:`imu_error_floats`).
+        state: the Markov states at the sample's start, six floats (accelerometer m/s^2, gyro
+            rad/s).
+        w: the sample's 12 standard normals, in :func:`corrupt_increments`' order.
+
+    Returns:
+        (dv_S, dtheta_S, the Markov states at the sample's end): tuples of 3, 3 and 6 floats.
+    """
+    x0, x1, x2 = dv_B
+    y0, y1, y2 = dtheta_B
+    ma0, ma1, ma2, mg0, mg1, mg2 = state
+    sqrt_dt = math.sqrt(dt)
+    m = c.M_a
+    b = c.bias_accel_S
+    s = c.vrw_m_s_per_sqrt_s * sqrt_dt
+    dv_S = ((m[0] * x0 + m[1] * x1 + m[2] * x2) + (b[0] + ma0) * dt + s * w[0],
+            (m[3] * x0 + m[4] * x1 + m[5] * x2) + (b[1] + ma1) * dt + s * w[1],
+            (m[6] * x0 + m[7] * x1 + m[8] * x2) + (b[2] + ma2) * dt + s * w[2])
+    m = c.M_g
+    g = c.G_g
+    b = c.bias_gyro_S
+    s = c.arw_rad_per_sqrt_s * sqrt_dt
+    dtheta_S = ((m[0] * y0 + m[1] * y1 + m[2] * y2) + (b[0] + mg0) * dt
+                + (g[0] * x0 + g[1] * x1 + g[2] * x2) + s * w[3],
+                (m[3] * y0 + m[4] * y1 + m[5] * y2) + (b[1] + mg1) * dt
+                + (g[3] * x0 + g[4] * x1 + g[5] * x2) + s * w[4],
+                (m[6] * y0 + m[7] * y1 + m[8] * y2) + (b[2] + mg2) * dt
+                + (g[6] * x0 + g[7] * x1 + g[8] * x2) + s * w[5])
+    # GaussMarkov.step: phi x + sqrt(1 - phi^2) sigma w, phi = exp(-dt / T), as
+    # gauss_markov_discretization computes them for floats (inlined: the per-sample path)
+    phi = math.exp(-dt / c.accel_markov_time_s)
+    q = math.sqrt(1.0 - phi * phi) * c.accel_markov_sigma
+    pa = (phi * ma0 + q * w[6], phi * ma1 + q * w[7], phi * ma2 + q * w[8])
+    phi = math.exp(-dt / c.gyro_markov_time_s)
+    q = math.sqrt(1.0 - phi * phi) * c.gyro_markov_sigma
+    return dv_S, dtheta_S, pa + (phi * mg0 + q * w[9], phi * mg1 + q * w[10],
+                                 phi * mg2 + q * w[11])
 
 
 def corrupt_increment_sequence(dv_B, dtheta_B, dt: float, errors: ImuErrors, state,

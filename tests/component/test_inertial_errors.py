@@ -24,8 +24,10 @@ from lvnav.sensors.inertial_errors import (
     ImuErrors,
     corrupt_increment_sequence,
     corrupt_increments,
+    corrupt_increments_floats,
     draw_imu_errors,
     draw_markov_state,
+    imu_error_floats,
 )
 
 DT = 0.01  # s, the IMU's 100 Hz
@@ -205,6 +207,91 @@ def test_white_noise_only_replaces_the_markov_term_by_its_intensity():
         math.sqrt(a.vrw_si**2 + 2.0 * a.markov_sigma_si**2 * a.markov_time_s), rel=1e-14)
     assert e.gyro_markov.sigma == 0.0 and e.accel_markov.sigma == 0.0
     assert np.array_equal(draw_markov_state(e, np.random.default_rng(0)), ZERO6)
+
+
+# -- the float path against the numpy path --------------------------------------------------
+
+class _Given:
+    """A stand-in generator that hands :func:`corrupt_increments` the normals it is given."""
+
+    def __init__(self, normals):
+        self._normals = normals
+
+    def standard_normal(self, size):
+        assert size == self._normals.size
+        return self._normals
+
+
+def _random_grades(rng):
+    """Grades with every term either off (one in five) or log-uniform from 1e-2 to 10 times the
+    default, the Markov time from 1 to 3000 s, white-noise-only at random."""
+    def term(default):
+        return 0.0 if rng.random() < 0.2 else default * 10.0 ** rng.uniform(-2.0, 1.0)
+
+    a, g = AccelerometerGrade(), GyroGrade()
+    accel = AccelerometerGrade(
+        bias_ug=term(a.bias_ug), vrw_m_s_per_sqrt_h=term(a.vrw_m_s_per_sqrt_h),
+        markov_sigma_ug=term(a.markov_sigma_ug), markov_time_s=10.0 ** rng.uniform(0.0, 3.5),
+        scale_factor_ppm=term(a.scale_factor_ppm),
+        misalignment_arcsec=term(a.misalignment_arcsec), white_noise_only=rng.random() < 0.3)
+    gyro = GyroGrade(
+        bias_deg_h=term(g.bias_deg_h), arw_deg_per_sqrt_h=term(g.arw_deg_per_sqrt_h),
+        markov_sigma_deg_h=term(g.markov_sigma_deg_h), markov_time_s=10.0 ** rng.uniform(0.0, 3.5),
+        scale_factor_ppm=term(g.scale_factor_ppm), misalignment_arcsec=term(g.misalignment_arcsec),
+        g_sensitivity_deg_h_per_g=term(g.g_sensitivity_deg_h_per_g),
+        white_noise_only=rng.random() < 0.3)
+    return accel, gyro
+
+
+def test_float_path_equals_the_numpy_path_on_100000_random_samples():
+    """Reference: :func:`corrupt_increments` (numpy) on 100 000 random cases (1000 error draws
+    of random grades, 100 random increments, sample lengths and Markov states each, the same
+    12 normals): :func:`corrupt_increments_floats` gives the Markov states bitwise (the same
+    elementwise operations in the same order), and the increments to rounding: numpy's 3x3
+    matrix products are BLAS calls that may fuse multiply-adds in another order than the float
+    path's left-to-right sums, so the bound is |float - numpy| <= 4 eps S, S the sum of the
+    absolute values of every product and term of the element (a relative 9e-16 of the terms'
+    size: each side is within 2 eps S of the exact value). With errors off (identity
+    matrices) both are bitwise the truth."""
+    eps = np.finfo(float).eps
+    rng = np.random.default_rng(2024)
+    n_errors, n_cases = 1000, 100
+    bitwise = 0
+    for _ in range(n_errors):
+        e = draw_imu_errors(*_random_grades(rng), rng)
+        c = imu_error_floats(e)
+        markov0 = draw_markov_state(e, rng)
+        dv = rng.standard_normal((n_cases, 3)) * 10.0 ** rng.uniform(-4.0, 0.5, (n_cases, 1))
+        dtheta = rng.standard_normal((n_cases, 3)) * 10.0 ** rng.uniform(-6.0, -1.0, (n_cases, 1))
+        dts = 10.0 ** rng.uniform(-3.0, -1.0, n_cases)
+        states = markov0 * rng.uniform(-3.0, 3.0, (n_cases, 6))
+        normals = rng.standard_normal((n_cases, 12))
+        ref = np.empty((n_cases, 12))
+        got = np.empty((n_cases, 12))
+        as_floats = zip(dv.tolist(), dtheta.tolist(), dts.tolist(), states.tolist(),
+                        normals.tolist(), strict=True)
+        for i, (dv_i, dtheta_i, dt, st, w) in enumerate(as_floats):
+            ref[i, 0:3], ref[i, 3:6], ref[i, 6:12] = corrupt_increments(
+                dv[i], dtheta[i], dt, e, states[i], _Given(normals[i]))
+            d, t, x = corrupt_increments_floats(dv_i, dtheta_i, dt, c, st, w)
+            got[i] = d + t + x
+        assert np.array_equal(got[:, 6:], ref[:, 6:])  # the Markov step: bitwise
+        sq = np.sqrt(dts)[:, None]
+        s_a = (np.abs(dv) @ np.abs(e.M_a).T + np.abs(e.bias_accel_S + states[:, 0:3]) * dts[:, None]
+               + np.abs(e.vrw_m_s_per_sqrt_s * sq * normals[:, 0:3]))
+        s_g = (np.abs(dtheta) @ np.abs(e.M_g).T
+               + np.abs(e.bias_gyro_S + states[:, 3:6]) * dts[:, None]
+               + np.abs(dv) @ np.abs(e.G_g).T + np.abs(e.arw_rad_per_sqrt_s * sq * normals[:, 3:6]))
+        assert np.all(np.abs(got[:, 0:6] - ref[:, 0:6]) <= 4.0 * eps * np.hstack([s_a, s_g]))
+        bitwise += int(np.sum(np.all(got == ref, axis=1)))
+    assert bitwise > 0  # the two orders differ in the last bit only now and then
+    none = imu_error_floats(ImuErrors.none())
+    for i in range(100):
+        w = normals[i].tolist()
+        got = corrupt_increments_floats(tuple(dv[i].tolist()), tuple(dtheta[i].tolist()),
+                                        float(dts[i]), none, (0.0,) * 6, w)
+        assert list(got[0]) == dv[i].tolist() and list(got[1]) == dtheta[i].tolist()
+        assert list(got[2]) == [0.0] * 6
 
 
 # -- the generated noise, through the batch helper ------------------------------------------
