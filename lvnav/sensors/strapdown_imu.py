@@ -8,12 +8,17 @@ from pydrake.systems.framework import LeafSystem
 from lvnav import messages as msg
 from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import (
+    N_NORMALS_PER_SAMPLE,
     ImuErrors,
     corrupt_increment_sequence,
-    corrupt_increments,
+    corrupt_increments_floats,
     draw_imu_errors,
     draw_markov_state,
+    imu_error_floats,
 )
+
+NOISE_BLOCK_SAMPLES = 1000
+"""Samples per block of noise: block b holds the normals of samples b B ... (b + 1) B - 1."""
 
 _DV = msg.SENSED_INTEGRALS.int_specific_force_B
 _DTHETA = msg.SENSED_INTEGRALS.int_w_IB_B
@@ -65,11 +70,20 @@ class StrapdownImu(LeafSystem):
     Randomness: the run's errors (biases, scale factors, misalignments, g-sensitivity) and the
     Markov states at switch-on (stationary) are drawn once, at construction, from ``rng``
     (Python systems cannot override ``SetRandomParameters``: DESIGN section 10); then a 63-bit
-    noise seed is drawn from it. Sample k's 12 standard normals come from
-    ``default_rng(SeedSequence([noise_seed, k]))``: a pure function of the seed and the sample
-    index in the state, so re-running or cloning a context, or restarting from a saved state,
-    reproduces the same noise bitwise, with no generator to carry (and deep-copy) in an abstract
-    state. It costs about 15 us per sample.
+    noise seed is drawn from it. The noise comes in blocks of B = ``NOISE_BLOCK_SAMPLES``
+    samples: block b is ``default_rng(SeedSequence([noise_seed, b])).standard_normal((B, 12))``
+    and sample k's 12 standard normals are its row k mod B, b = k div B
+    (:meth:`sample_normals`). They are a pure function of the seed and the sample index in the
+    state, so re-running or cloning a context, or restarting from a saved state, reproduces the
+    same noise bitwise, with no generator to carry (and deep-copy) in an abstract state. The
+    system keeps the last block it drew in a plain attribute, keyed by b: a cache of that pure
+    function, not state (a cloned or restarted context, or another context of the same system,
+    reads the same numbers; at worst it redraws a block). A block costs one generator and
+    12 B normals, about 0.1 us per sample.
+
+    Per-sample arithmetic: :func:`lvnav.sensors.inertial_errors.corrupt_increments_floats`,
+    the plain-float form of :func:`~lvnav.sensors.inertial_errors.corrupt_increments` (DESIGN
+    section 11), with the errors flattened once at construction.
 
     Assumptions and limitations: S = B up to the drawn misalignments (nominal mounting
     R_BS = I, lever arm zero: the IMU senses the specific force at the vehicle's reference
@@ -95,9 +109,12 @@ class StrapdownImu(LeafSystem):
         if not period_s > 0.0:
             raise ValueError(f"period_s must be > 0, got {period_s}")
         self._errors = draw_imu_errors(accel, gyro, rng)
+        self._error_floats = imu_error_floats(self._errors)
         markov0 = draw_markov_state(self._errors, rng)
         self._noise_seed = int(rng.integers(0, 2**63 - 1))
         self._period_s = period_s
+        self._block_index = -1  # the cached noise block (none yet)
+        self._block = None
 
         self._input = self.DeclareVectorInputPort("sensed_integrals",
                                                   msg.SENSED_INTEGRALS.size)
@@ -119,9 +136,19 @@ class StrapdownImu(LeafSystem):
         """The seed of the per-sample noise."""
         return self._noise_seed
 
-    def sample_rng(self, k: int) -> np.random.Generator:
-        """The generator of sample ``k``'s noise (k = 0 for the first full increment)."""
-        return np.random.default_rng(np.random.SeedSequence([self._noise_seed, int(k)]))
+    def sample_normals(self, k: int) -> list[float]:
+        """Sample ``k``'s 12 standard normals (k = 0 for the first full increment).
+
+        Row k mod B of block k div B (B = ``NOISE_BLOCK_SAMPLES``, the class docstring), in
+        :func:`~lvnav.sensors.inertial_errors.corrupt_increments`' order: w_a (3), w_g (3),
+        Markov accelerometer (3), Markov gyro (3). A fresh list.
+        """
+        b, row = divmod(int(k), NOISE_BLOCK_SAMPLES)
+        if b != self._block_index:
+            rng = np.random.default_rng(np.random.SeedSequence([self._noise_seed, b]))
+            self._block = rng.standard_normal((NOISE_BLOCK_SAMPLES, N_NORMALS_PER_SAMPLE))
+            self._block_index = b
+        return self._block[row].tolist()
 
     def samples_at_rest(self, f_B, w_IB_B, n: int, rng: np.random.Generator):
         """n samples of this IMU (its own drawn errors) standing still before the run starts.
@@ -148,19 +175,19 @@ class StrapdownImu(LeafSystem):
 
     # -- events ---------------------------------------------------------------------------
 
-    def _store_latch(self, context, state, integrals: np.ndarray) -> None:
+    def _store_latch(self, context, state, integrals) -> None:
         state.get_mutable_discrete_state(self._integrals).SetFromVector(integrals)
         state.get_mutable_discrete_state(self._sample).SetFromVector(
-            np.array([context.get_time(), 0.0, 1.0]))
+            [context.get_time(), 0.0, 1.0])
 
     def _latch(self, context, state):
-        u = self._input.Eval(context)
-        self._store_latch(context, state, np.concatenate([u[_DV], u[_DTHETA]]))
+        u = self._input.Eval(context).tolist()
+        self._store_latch(context, state, u[_DV] + u[_DTHETA])
 
     def _update(self, context, state):
-        u = self._input.Eval(context)
-        now = np.concatenate([u[_DV], u[_DTHETA]])
-        t_prev, k, latched = context.get_discrete_state(self._sample).get_value()
+        u = self._input.Eval(context).tolist()
+        now = u[_DV] + u[_DTHETA]
+        t_prev, k, latched = context.get_discrete_state(self._sample).get_value().tolist()
         if latched == 0.0:
             self._store_latch(context, state, now)
             return
@@ -168,15 +195,13 @@ class StrapdownImu(LeafSystem):
         dt = t - t_prev
         if dt <= 0.0:
             return  # a sample at the latch instant: nothing has elapsed
-        prev = context.get_discrete_state(self._integrals).get_value()
-        delta = now - prev
-        markov = context.get_discrete_state(self._markov).get_value()
-        dv_S, dtheta_S, markov_next = corrupt_increments(delta[0:3], delta[3:6], dt,
-                                                         self._errors, markov,
-                                                         self.sample_rng(int(k)))
-        state.get_mutable_discrete_state(self._meas).SetFromVector(
-            np.concatenate([dv_S, dtheta_S]))
+        p = context.get_discrete_state(self._integrals).get_value().tolist()
+        dv_S, dtheta_S, markov = corrupt_increments_floats(
+            (now[0] - p[0], now[1] - p[1], now[2] - p[2]),
+            (now[3] - p[3], now[4] - p[4], now[5] - p[5]), dt, self._error_floats,
+            context.get_discrete_state(self._markov).get_value().tolist(),
+            self.sample_normals(int(k)))
+        state.get_mutable_discrete_state(self._meas).SetFromVector([*dv_S, *dtheta_S])
         state.get_mutable_discrete_state(self._integrals).SetFromVector(now)
-        state.get_mutable_discrete_state(self._markov).SetFromVector(markov_next)
-        state.get_mutable_discrete_state(self._sample).SetFromVector(
-            np.array([t, k + 1.0, 1.0]))
+        state.get_mutable_discrete_state(self._markov).SetFromVector(markov)
+        state.get_mutable_discrete_state(self._sample).SetFromVector([t, k + 1.0, 1.0])

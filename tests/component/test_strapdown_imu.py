@@ -1,10 +1,12 @@
 """The StrapdownImu LeafSystem: ports, increments from the plant's integrals, the first sample,
-the update order, and the per-sample noise.
+the update order, the per-sample noise and its blocks.
 
 References: the port contracts in ``lvnav.messages`` (SENSED_INTEGRALS 9, IMU_INCREMENTS 6);
 the definition of an increment (the difference of the input integrals between two samples);
 DESIGN section 10 (an unrestricted producer is seen fresh by a discrete consumer at the same
-instant); the plain model :func:`lvnav.sensors.inertial_errors.corrupt_increments`.
+instant); the plain model :func:`lvnav.sensors.inertial_errors.corrupt_increments`; the
+noise's definition (block b = ``default_rng(SeedSequence([noise_seed, b])).standard_normal((B,
+12))``, sample k its row k mod B, b = k div B).
 """
 
 import numpy as np
@@ -15,7 +17,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from lvnav import messages as msg
 from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import corrupt_increments
-from lvnav.sensors.strapdown_imu import StrapdownImu
+from lvnav.sensors.strapdown_imu import NOISE_BLOCK_SAMPLES, StrapdownImu
 
 PERIOD = 0.01  # s
 T0 = -0.5  # s: a start before lift-off, as the pad hold
@@ -149,21 +151,93 @@ def test_a_discrete_consumer_at_the_same_instant_sees_the_fresh_sample():
         assert np.linalg.norm(fresh) > 0.0
 
 
-def test_with_errors_each_sample_is_the_plain_model_with_its_sample_generator():
-    """Reference: :func:`corrupt_increments` with the drawn errors, the Markov chain from the
-    drawn initial states and sample k's generator ``SeedSequence([noise_seed, k])``."""
+class _Given:
+    """A stand-in generator that hands :func:`corrupt_increments` the normals it is given."""
+
+    def __init__(self, normals):
+        self._normals = np.asarray(normals, dtype=float)
+
+    def standard_normal(self, size):
+        assert size == self._normals.size
+        return self._normals
+
+
+def _block(imu, b):
+    """Block b of the IMU's noise, by its definition (the module docstring)."""
+    rng = np.random.default_rng(np.random.SeedSequence([imu.noise_seed, b]))
+    return rng.standard_normal((NOISE_BLOCK_SAMPLES, 12))
+
+
+def test_sample_normals_are_rows_of_seeded_blocks_in_any_order():
+    """Reference: the definition: sample k's normals are row k mod B of block k div B, whatever
+    order the samples are asked in (the cached block is a cache, not state), and the same for
+    another IMU of the same seed."""
+    imu, twin = _imu(seed=4), _imu(seed=4)
+    assert NOISE_BLOCK_SAMPLES == 1000
+    blocks = {b: _block(imu, b) for b in (0, 1, 7)}
+    for k in (0, 999, 1000, 3, 7123, 1999, 0, 7000, 1001):
+        b, row = divmod(k, NOISE_BLOCK_SAMPLES)
+        z = imu.sample_normals(k)
+        assert isinstance(z, list) and len(z) == 12
+        assert z == blocks[b][row].tolist()
+        assert twin.sample_normals(k) == z
+    assert imu.sample_normals(0) != imu.sample_normals(1)
+    assert imu.sample_normals(0) != imu.sample_normals(NOISE_BLOCK_SAMPLES)
+    assert _imu(seed=5).sample_normals(0) != imu.sample_normals(0)
+
+
+def test_with_errors_each_sample_is_the_plain_model_with_its_block_row():
+    """Reference: :func:`corrupt_increments` (the numpy model) with the drawn errors, the Markov
+    chain from the drawn initial states and sample k's normals, row k mod B of block k div B,
+    over 1003 samples (the first block boundary crossed). The IMU's float path agrees with the
+    numpy model to rounding: rtol 1e-12 (eps-level per sample, the Markov chain bitwise)."""
     imu = _imu(seed=3, accel=AccelerometerGrade(), gyro=GyroGrade())
     simulator, _, _ = _simulator(imu)
-    out = _run(simulator, imu, 10)
+    n = NOISE_BLOCK_SAMPLES + 3
+    out = _run(simulator, imu, n)
     markov = imu.CreateDefaultContext().get_discrete_state(2).get_value().copy()
-    t = T0 + np.arange(11) * PERIOD
+    assert np.linalg.norm(markov) > 0.0  # drawn stationary, not zero
+    final = simulator.get_context()
+    t = T0 + np.arange(n + 1) * PERIOD
     true = np.diff(np.array([integrals(ti)[:6] for ti in t]), axis=0)
-    for k in range(10):
+    blocks = [_block(imu, 0), _block(imu, 1)]
+    for k in range(n):
         dt = t[k + 1] - t[k]
+        w = blocks[k // NOISE_BLOCK_SAMPLES][k % NOISE_BLOCK_SAMPLES]
         dv_S, dtheta_S, markov = corrupt_increments(true[k, :3], true[k, 3:], dt, imu.errors,
-                                                    markov, imu.sample_rng(k))
+                                                    markov, _Given(w))
         assert np.allclose(out[k], np.concatenate([dv_S, dtheta_S]), rtol=1e-9, atol=1e-13)
+    final = imu.GetMyContextFromRoot(final)
+    assert np.allclose(final.get_discrete_state(2).get_value(), markov, rtol=1e-12, atol=0.0)
+    assert final.get_discrete_state(3).get_value()[1:].tolist() == [n, 1.0]
     assert not np.allclose(out, true, rtol=0.0, atol=1e-9)  # the errors are there
+
+
+def test_a_restart_across_a_block_boundary_repeats_bitwise():
+    """Reference: DESIGN section 7: the noise is a function of the seed and the sample index in
+    the state, so a context restarted from a state saved in block 0, after the IMU has drawn
+    block 1, repeats the same samples bitwise (the cached block is redrawn, not reused)."""
+    imu = _imu(seed=8, accel=AccelerometerGrade(), gyro=GyroGrade())
+    simulator, _, _ = _simulator(imu)
+    simulator.Initialize()
+    simulator.AdvanceTo(T0 + 995.5 * PERIOD)
+    saved = simulator.get_context().Clone()
+    root = simulator.get_context()
+    port = imu.GetOutputPort("measurement")
+
+    def continue_to_1010():
+        out = []
+        for k in range(996, 1011):
+            simulator.AdvanceTo(T0 + (k + 0.5) * PERIOD)
+            out.append(port.Eval(imu.GetMyContextFromRoot(root)).copy())
+        return np.array(out)
+
+    first = continue_to_1010()
+    simulator.get_mutable_context().SetTimeStateAndParametersFrom(saved)
+    simulator.Initialize(InitializeParams(suppress_initialization_events=True))  # mid-period
+    again = continue_to_1010()
+    assert np.array_equal(first, again)
+    assert np.linalg.norm(first) > 0.0
 
 
 def test_same_seed_same_outputs_and_a_rerun_context_repeats():
