@@ -20,11 +20,29 @@ from lvnav.sensors.inertial_errors import (
 NOISE_BLOCK_SAMPLES = 1000
 """Samples per block of noise: block b holds the normals of samples b B ... (b + 1) B - 1."""
 
+IMU_STATE = msg.VectorLayout(
+    "StrapdownImuState",
+    [
+        ("dv_S", 3, "m/s"),  # the measurement (the output port): the last sample's dv_S
+        ("dtheta_S", 3, "rad"),  # and its dtheta_S
+        ("int_specific_force_prev", 3, "m/s"),  # the input integrals at the previous sample
+        ("int_w_IB_prev", 3, "rad"),
+        ("markov_accel", 3, "m/s^2"),  # the Gauss-Markov states mu_2 now
+        ("markov_gyro", 3, "rad/s"),  # and omega_2
+        ("t_prev", 1, "s"),  # time of the previous sample
+        ("k", 1, "1"),  # index of the next sample's noise (0 for the first full increment)
+        ("latched", 1, "1"),  # 1 once the input has been latched
+    ],
+)
+"""The IMU's one discrete state group: the measurement first (the output port copies it)."""
+
 _DV = msg.SENSED_INTEGRALS.int_specific_force_B
 _DTHETA = msg.SENSED_INTEGRALS.int_w_IB_B
-
-# the sample bookkeeping state: time of the previous sample, its index, latched (1) or not (0)
-_T_PREV, _K, _LATCHED = 0, 1, 2
+_I_PREV = IMU_STATE.slices["int_specific_force_prev"].start
+_I_MARKOV = IMU_STATE.slices["markov_accel"].start
+_I_T_PREV = IMU_STATE.index("t_prev")
+_I_K = IMU_STATE.index("k")
+_I_LATCHED = IMU_STATE.index("latched")
 
 
 class StrapdownImu(LeafSystem):
@@ -51,10 +69,12 @@ class StrapdownImu(LeafSystem):
     sample's length ``t_k - t_{k-1}``, and the result is held as the output until the next
     sample.
 
-    State (discrete): the measurement (6, the output port: ``DeclareStateOutputPort``, so no
-    direct feedthrough), the input integrals at the previous sample (6), the Gauss-Markov
-    states (6: accelerometer m/s^2, gyro rad/s) and the bookkeeping (previous sample time s,
-    sample index, latched flag).
+    State (discrete): one group, ``IMU_STATE`` (21): the measurement (6), the input integrals at
+    the previous sample (6), the Gauss-Markov states (6: accelerometer m/s^2, gyro rad/s) and
+    the bookkeeping (previous sample time s, sample index, latched flag). It is read once and
+    written once per sample. The output port copies the measurement (the group's first 6
+    elements); its only prerequisite is that group (``prerequisites_of_calc``), so it has no
+    direct feedthrough.
 
     Update type: the periodic update is *unrestricted*. At one instant Drake runs every
     unrestricted update before every discrete update, so a navigator sampling at the same
@@ -118,11 +138,12 @@ class StrapdownImu(LeafSystem):
 
         self._input = self.DeclareVectorInputPort("sensed_integrals",
                                                   msg.SENSED_INTEGRALS.size)
-        self._meas = self.DeclareDiscreteState(msg.IMU_INCREMENTS.size)
-        self._integrals = self.DeclareDiscreteState(6)
-        self._markov = self.DeclareDiscreteState(markov0)
-        self._sample = self.DeclareDiscreteState(3)
-        self._output = self.DeclareStateOutputPort("measurement", self._meas)
+        x0 = np.zeros(IMU_STATE.size)
+        x0[IMU_STATE.markov_accel.start:IMU_STATE.markov_gyro.stop] = markov0
+        self._xd = self.DeclareDiscreteState(x0)
+        self._output = self.DeclareVectorOutputPort(
+            "measurement", msg.IMU_INCREMENTS.size, self._calc_measurement,
+            prerequisites_of_calc={self.discrete_state_ticket(self._xd)})
         self.DeclareInitializationUnrestrictedUpdateEvent(self._latch)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, offset_s, self._update)
 
@@ -173,35 +194,40 @@ class StrapdownImu(LeafSystem):
     def period_s(self) -> float:
         return self._period_s
 
-    # -- events ---------------------------------------------------------------------------
+    # -- events and the output ----------------------------------------------------------
 
-    def _store_latch(self, context, state, integrals) -> None:
-        state.get_mutable_discrete_state(self._integrals).SetFromVector(integrals)
-        state.get_mutable_discrete_state(self._sample).SetFromVector(
-            [context.get_time(), 0.0, 1.0])
+    def _calc_measurement(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[0:6])
+
+    def _store_latch(self, context, state, x: list, now: list) -> None:
+        """Latch the input integrals ``now`` and the time into the state ``x`` (a list)."""
+        x[_I_PREV:_I_PREV + 6] = now
+        x[_I_T_PREV] = context.get_time()
+        x[_I_K] = 0.0
+        x[_I_LATCHED] = 1.0
+        state.get_mutable_discrete_state(self._xd).SetFromVector(x)
 
     def _latch(self, context, state):
         u = self._input.Eval(context).tolist()
-        self._store_latch(context, state, u[_DV] + u[_DTHETA])
+        self._store_latch(context, state, context.get_discrete_state(self._xd).get_value()
+                          .tolist(), u[_DV] + u[_DTHETA])
 
     def _update(self, context, state):
+        x = context.get_discrete_state(self._xd).get_value().tolist()
         u = self._input.Eval(context).tolist()
         now = u[_DV] + u[_DTHETA]
-        t_prev, k, latched = context.get_discrete_state(self._sample).get_value().tolist()
-        if latched == 0.0:
-            self._store_latch(context, state, now)
+        if x[_I_LATCHED] == 0.0:
+            self._store_latch(context, state, x, now)
             return
         t = context.get_time()
-        dt = t - t_prev
+        dt = t - x[_I_T_PREV]
         if dt <= 0.0:
             return  # a sample at the latch instant: nothing has elapsed
-        p = context.get_discrete_state(self._integrals).get_value().tolist()
+        k = x[_I_K]
+        p = x[_I_PREV:_I_PREV + 6]
         dv_S, dtheta_S, markov = corrupt_increments_floats(
             (now[0] - p[0], now[1] - p[1], now[2] - p[2]),
             (now[3] - p[3], now[4] - p[4], now[5] - p[5]), dt, self._error_floats,
-            context.get_discrete_state(self._markov).get_value().tolist(),
-            self.sample_normals(int(k)))
-        state.get_mutable_discrete_state(self._meas).SetFromVector([*dv_S, *dtheta_S])
-        state.get_mutable_discrete_state(self._integrals).SetFromVector(now)
-        state.get_mutable_discrete_state(self._markov).SetFromVector(markov)
-        state.get_mutable_discrete_state(self._sample).SetFromVector([t, k + 1.0, 1.0])
+            x[_I_MARKOV:_I_MARKOV + 6], self.sample_normals(int(k)))
+        state.get_mutable_discrete_state(self._xd).SetFromVector(
+            [*dv_S, *dtheta_S, *now, *markov, t, k + 1.0, 1.0])

@@ -17,7 +17,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from lvnav import messages as msg
 from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import corrupt_increments
-from lvnav.sensors.strapdown_imu import NOISE_BLOCK_SAMPLES, StrapdownImu
+from lvnav.sensors.strapdown_imu import IMU_STATE, NOISE_BLOCK_SAMPLES, StrapdownImu
 
 PERIOD = 0.01  # s
 T0 = -0.5  # s: a start before lift-off, as the pad hold
@@ -99,8 +99,9 @@ def test_ports_sizes_and_state():
     assert msg.IMU_INCREMENTS.dtheta_S == slice(3, 6)
     assert not imu.HasAnyDirectFeedthrough()
     context = imu.CreateDefaultContext()
-    assert context.num_discrete_state_groups() == 4
-    assert [context.get_discrete_state(i).size() for i in range(4)] == [6, 6, 6, 3]
+    assert context.num_discrete_state_groups() == 1  # one group, read and written once
+    assert context.get_discrete_state(0).size() == IMU_STATE.size == 21
+    assert (IMU_STATE.dv_S, IMU_STATE.dtheta_S) == (slice(0, 3), slice(3, 6))
     assert context.num_continuous_states() == 0 and context.num_abstract_states() == 0
     with pytest.raises(ValueError):
         StrapdownImu(AccelerometerGrade(), GyroGrade(), 0.0, np.random.default_rng(0))
@@ -195,7 +196,8 @@ def test_with_errors_each_sample_is_the_plain_model_with_its_block_row():
     simulator, _, _ = _simulator(imu)
     n = NOISE_BLOCK_SAMPLES + 3
     out = _run(simulator, imu, n)
-    markov = imu.CreateDefaultContext().get_discrete_state(2).get_value().copy()
+    x0 = imu.CreateDefaultContext().get_discrete_state(0).get_value()
+    markov = x0[IMU_STATE.markov_accel.start:IMU_STATE.markov_gyro.stop].copy()
     assert np.linalg.norm(markov) > 0.0  # drawn stationary, not zero
     final = simulator.get_context()
     t = T0 + np.arange(n + 1) * PERIOD
@@ -207,9 +209,10 @@ def test_with_errors_each_sample_is_the_plain_model_with_its_block_row():
         dv_S, dtheta_S, markov = corrupt_increments(true[k, :3], true[k, 3:], dt, imu.errors,
                                                     markov, _Given(w))
         assert np.allclose(out[k], np.concatenate([dv_S, dtheta_S]), rtol=1e-9, atol=1e-13)
-    final = imu.GetMyContextFromRoot(final)
-    assert np.allclose(final.get_discrete_state(2).get_value(), markov, rtol=1e-12, atol=0.0)
-    assert final.get_discrete_state(3).get_value()[1:].tolist() == [n, 1.0]
+    x = imu.GetMyContextFromRoot(final).get_discrete_state(0).get_value()
+    assert np.allclose(x[IMU_STATE.markov_accel.start:IMU_STATE.markov_gyro.stop], markov,
+                       rtol=1e-12, atol=0.0)
+    assert x[IMU_STATE.index("k")] == n and x[IMU_STATE.index("latched")] == 1.0
     assert not np.allclose(out, true, rtol=0.0, atol=1e-9)  # the errors are there
 
 
