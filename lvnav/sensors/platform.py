@@ -310,9 +310,14 @@ def _pitch_yaw_roll_of_quat(q0, q1, q2, q3):
 
 # --- the system ------------------------------------------------------------------------------
 
+NOISE_BLOCK_SAMPLES = 1000
+"""Samples per block of noise: block b holds the normals of samples b B ... (b + 1) B - 1."""
+
 PLATFORM_STATE = msg.VectorLayout(
     "GyroStabilizedPlatformState",
     [
+        ("dW_P", 3, "m/s"),  # the measurement (the output port): the last sample's dW_P
+        ("gimbal_angles", 3, "rad"),  # and its gimbal angles
         ("W_I_prev", 3, "m/s"),  # the input W_I at the previous sample
         ("eps", 3, "rad"),  # the drift angles now (rotation vector of P from P0, in P0)
         ("t_prev", 1, "s"),  # time of the previous sample
@@ -320,10 +325,11 @@ PLATFORM_STATE = msg.VectorLayout(
         ("latched", 1, "1"),  # 1 once the input has been latched
     ],
 )
-"""The platform's bookkeeping state (the second of its two discrete groups)."""
+"""The platform's one discrete state group: the measurement first (the output port copies it)."""
 
 _W = msg.SENSED_INTEGRALS.W_I
 _Q_IB = msg.TRUTH_STATE.q_IB
+_I_W_PREV = PLATFORM_STATE.slices["W_I_prev"].start
 _I_EPS = PLATFORM_STATE.slices["eps"].start
 _I_T_PREV = PLATFORM_STATE.index("t_prev")
 _I_K = PLATFORM_STATE.index("k")
@@ -348,8 +354,8 @@ class GyroStabilizedPlatform(LeafSystem):
         truth_state: ``TRUTH_STATE`` (13): only q_IB (B to I) is used, for the gimbal angles.
         measurement: ``PLATFORM_MEASUREMENT`` (6): the last sample's dW_P (m/s, the
             accelerometer axes, errors included) and gimbal angles (rad, pitch, yaw, roll of B
-            relative to P). Published from the state (``DeclareStateOutputPort``): no direct
-            feedthrough.
+            relative to P). A copy of the state's first 6 elements, with the state as its only
+            prerequisite (``prerequisites_of_calc``): no direct feedthrough.
 
     Model (the module docstring, deviations 1 to 6): at each sample instant
     ``t_k = offset_s + k period_s`` the true increment since the previous sample is
@@ -361,9 +367,9 @@ class GyroStabilizedPlatform(LeafSystem):
     are those of R_PB = R_PL R_LB at t_k (R_LB = R_LI R_IB of the truth), plus bias and noise.
     The measurement is held until the next sample.
 
-    State (discrete): the measurement (6, the output port) and the bookkeeping
-    (``PLATFORM_STATE``, 9: W_I at the previous sample, the drift angles eps, the previous
-    sample's time, the sample index, the latched flag).
+    State (discrete): one group, ``PLATFORM_STATE`` (15): the measurement (6, the output
+    port), W_I at the previous sample, the drift angles eps, the previous sample's time, the
+    sample index, the latched flag; read once and written once per sample.
 
     Update type: the periodic update is *unrestricted*, so a navigator sampling at the same
     instant with a discrete update reads this instant's fresh sample (DESIGN section 10).
@@ -375,9 +381,13 @@ class GyroStabilizedPlatform(LeafSystem):
     latches at its first periodic update.
 
     Randomness: the run's errors are drawn at construction from ``rng``
-    (:func:`draw_platform_errors`), then a 63-bit noise seed; sample k's 6 standard normals come
-    from ``default_rng(SeedSequence([noise_seed, k]))`` (as :class:`StrapdownImu`'s), drawn only
-    when a noise intensity is non-zero.
+    (:func:`draw_platform_errors`), then a 63-bit noise seed. The noise comes in blocks of
+    B = ``NOISE_BLOCK_SAMPLES`` samples, as :class:`StrapdownImu`'s: block b is
+    ``default_rng(SeedSequence([noise_seed, b])).standard_normal((B, 6))`` and sample k's 6
+    standard normals are its row k mod B, b = k div B (:meth:`sample_normals`), read only
+    when a noise intensity is non-zero. A pure function of the seed and the sample index in
+    the state (a re-run, cloned or restarted context reproduces it bitwise); the last block
+    drawn is kept in a plain attribute keyed by b, a cache of that function, not state.
 
     Assumptions and limitations: the platform holds the orientation of L from the run's start
     (aligned on the pad to L, the launch frame frozen in inertial space at lift-off; before
@@ -426,13 +436,16 @@ class GyroStabilizedPlatform(LeafSystem):
             e.free_drift, e.acceleration_drift, e.unbalance_drift, e.rigidity_drift))
         self._gimbal_bias = tuple(float(x) for x in e.gimbal_bias)
         self._noisy = e.vrw > 0.0 or e.gimbal_noise > 0.0
+        self._block_index = -1  # the cached noise block (none yet)
+        self._block = None
 
         self._integrals = self.DeclareVectorInputPort("sensed_integrals",
                                                       msg.SENSED_INTEGRALS.size)
         self._truth = self.DeclareVectorInputPort("truth_state", msg.TRUTH_STATE.size)
-        self._meas = self.DeclareDiscreteState(msg.PLATFORM_MEASUREMENT.size)
         self._state = self.DeclareDiscreteState(PLATFORM_STATE.size)
-        self._output = self.DeclareStateOutputPort("measurement", self._meas)
+        self._output = self.DeclareVectorOutputPort(
+            "measurement", msg.PLATFORM_MEASUREMENT.size, self._calc_measurement,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
         self.DeclareInitializationUnrestrictedUpdateEvent(self._latch)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, offset_s, self._update)
 
@@ -458,12 +471,21 @@ class GyroStabilizedPlatform(LeafSystem):
     def offset_s(self) -> float:
         return self._offset_s
 
-    def sample_rng(self, k: int) -> np.random.Generator:
-        """The generator of sample ``k``'s noise (k = 0 for the first full increment)."""
-        return np.random.default_rng(np.random.SeedSequence([self._noise_seed, int(k)]))
+    def sample_normals(self, k: int) -> list[float]:
+        """Sample ``k``'s 6 standard normals (k = 0 for the first full increment).
+
+        Row k mod B of block k div B (B = ``NOISE_BLOCK_SAMPLES``, the class docstring):
+        accelerometer noise x, y, z, then gimbal noise pitch, yaw, roll. A fresh list.
+        """
+        b, row = divmod(int(k), NOISE_BLOCK_SAMPLES)
+        if b != self._block_index:
+            rng = np.random.default_rng(np.random.SeedSequence([self._noise_seed, b]))
+            self._block = rng.standard_normal((NOISE_BLOCK_SAMPLES, N_NORMALS_PER_SAMPLE))
+            self._block_index = b
+        return self._block[row].tolist()
 
     def state_vector(self, context) -> np.ndarray:
-        """The bookkeeping state in this system's ``context`` (``PLATFORM_STATE``), a copy."""
+        """The state in this system's ``context`` (``PLATFORM_STATE``), a copy."""
         return np.array(context.get_discrete_state(self._state).get_value())
 
     def drift_angle(self, context) -> np.ndarray:
@@ -476,15 +498,17 @@ class GyroStabilizedPlatform(LeafSystem):
 
     # -- events ---------------------------------------------------------------------------
 
+    def _calc_measurement(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._state).get_value()[0:6])
+
     def _latch_into(self, context, state):
         W = self._integrals.Eval(context)[_W].tolist()
         q0, q1, q2, q3 = self._truth.Eval(context)[_Q_IB].tolist()
         angles = _pitch_yaw_roll_of_quat(*quat_multiply_xyz(self._q_P0I, (q0, q1, q2, q3)))
         b = self._gimbal_bias
-        state.get_mutable_discrete_state(self._meas).SetFromVector(
-            [0.0, 0.0, 0.0, angles[0] + b[0], angles[1] + b[1], angles[2] + b[2]])
         state.get_mutable_discrete_state(self._state).SetFromVector(
-            W + [0.0, 0.0, 0.0, context.get_time(), 0.0, 1.0])
+            [0.0, 0.0, 0.0, angles[0] + b[0], angles[1] + b[1], angles[2] + b[2]]
+            + W + [0.0, 0.0, 0.0, context.get_time(), 0.0, 1.0])
 
     def _latch(self, context, state):
         self._latch_into(context, state)
@@ -501,14 +525,12 @@ class GyroStabilizedPlatform(LeafSystem):
         k = x[_I_K]
         w0, w1, w2 = self._integrals.Eval(context)[_W].tolist()
         q_IB = self._truth.Eval(context)[_Q_IB].tolist()
-        if self._noisy:
-            z = self.sample_rng(int(k)).standard_normal(N_NORMALS_PER_SAMPLE).tolist()
-        else:
-            z = None
-        meas, eps = self._sample(w0 - x[0], w1 - x[1], w2 - x[2], x[3], x[4], x[5], q_IB, dt, z)
-        state.get_mutable_discrete_state(self._meas).SetFromVector(meas)
+        z = self.sample_normals(int(k)) if self._noisy else None
+        i, j = _I_W_PREV, _I_EPS
+        meas, eps = self._sample(w0 - x[i], w1 - x[i + 1], w2 - x[i + 2], x[j], x[j + 1],
+                                 x[j + 2], q_IB, dt, z)
         state.get_mutable_discrete_state(self._state).SetFromVector(
-            [w0, w1, w2, eps[0], eps[1], eps[2], t, k + 1.0, 1.0])
+            meas + [w0, w1, w2, eps[0], eps[1], eps[2], t, k + 1.0, 1.0])
 
     def _sample(self, d0, d1, d2, e0, e1, e2, q_IB, dt, z):
         """:func:`platform_sample` in floats: (measurement list (6), eps at the end (3,))."""

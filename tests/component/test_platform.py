@@ -35,6 +35,7 @@ from lvnav.frames import (
 from lvnav.models.grades import PlatformGrade
 from lvnav.sensors.platform import (
     N_ERROR_NORMALS,
+    NOISE_BLOCK_SAMPLES,
     PLATFORM_STATE,
     GyroStabilizedPlatform,
     PlatformErrors,
@@ -476,8 +477,11 @@ def test_ports_and_structure():
     assert p.GetOutputPort("measurement").size() == msg.PLATFORM_MEASUREMENT.size == 6
     assert not p.HasAnyDirectFeedthrough()
     context = p.CreateDefaultContext()
-    assert context.num_discrete_state_groups() == 2
-    assert context.get_discrete_state(1).size() == PLATFORM_STATE.size
+    assert context.num_discrete_state_groups() == 1  # one group, read and written once
+    assert context.get_discrete_state(0).size() == PLATFORM_STATE.size == 15
+    layout = msg.PLATFORM_MEASUREMENT
+    assert (PLATFORM_STATE.dW_P, PLATFORM_STATE.gimbal_angles) == (layout.dW_P,
+                                                                  layout.gimbal_angles)
     np.testing.assert_array_equal(p.GetOutputPort("measurement").Eval(context), np.zeros(6))
     with pytest.raises(ValueError):
         GyroStabilizedPlatform(PlatformGrade(), FRAME, 0.0, np.random.default_rng(0))
@@ -485,9 +489,10 @@ def test_ports_and_structure():
 
 def test_system_equals_the_reference_chain_with_every_error_on():
     """Reference: :func:`platform_sample` applied to the exact increments R_LI (W_I(t_k) -
-    W_I(t_{k-1})) and the true attitudes R_LI R_IB(t_k), with sample k's normals from
-    ``sample_rng(k)``; the drift coefficients inflated so the platform turns by a measurable
-    angle. The latch sets the gimbal angles at T0 (bias, no noise) and dW = 0; the first
+    W_I(t_{k-1})) and the true attitudes R_LI R_IB(t_k), with sample k's normals row k mod B
+    of block k div B (``default_rng(SeedSequence([noise_seed, b])).standard_normal((B, 6))``,
+    B = ``NOISE_BLOCK_SAMPLES``); the drift coefficients inflated so the platform turns by a
+    measurable angle. The latch sets the gimbal angles at T0 (bias, no noise) and dW = 0; the first
     increment covers [T0, T0 + dt], whatever W_I(T0)."""
     grade = dataclasses.replace(PlatformGrade(), free_drift_sigma_deg_h=3600.0,
                                 acceleration_drift_sigma_deg_h_per_g=3600.0,
@@ -497,6 +502,8 @@ def test_system_equals_the_reference_chain_with_every_error_on():
     n = 40
     out, context = _simulate(platform, n)
     e = platform.errors
+    rng = np.random.default_rng(np.random.SeedSequence([platform.noise_seed, 0]))
+    block = rng.standard_normal((NOISE_BLOCK_SAMPLES, 6))
     R_LB0 = R_LI @ quat_to_rotmat(_q_IB(T0))
     np.testing.assert_allclose(out[0], np.concatenate(
         [np.zeros(3), np.array(pitch_yaw_roll_from_rotmat(e.R_HB @ R_LB0)) + e.gimbal_bias]),
@@ -504,7 +511,7 @@ def test_system_equals_the_reference_chain_with_every_error_on():
     eps = np.zeros(3)
     for k in range(1, n + 1):
         t0, t1 = T0 + (k - 1) * DT, T0 + k * DT
-        z = platform.sample_rng(k - 1).standard_normal(6)
+        z = block[k - 1]
         reading, angles, eps = platform_sample(e, eps, R_LI @ (_W_I(t1) - _W_I(t0)),
                                                R_LI @ quat_to_rotmat(_q_IB(t1)), t1 - t0, z)
         np.testing.assert_allclose(out[k, :3], reading, rtol=0, atol=1e-13)
@@ -531,6 +538,26 @@ def test_system_free_drift_and_error_free_increments():
     R_LB = R_LI @ quat_to_rotmat(_q_IB(T0 + n * DT))
     np.testing.assert_allclose(out[n, 3:], pitch_yaw_roll_from_rotmat(drift_rotation(eps_now)
                                                                       @ R_LB), atol=1e-13)
+
+
+def test_sample_normals_are_rows_of_seeded_blocks_in_any_order():
+    """Reference: the definition: sample k's 6 normals are row k mod B of block k div B,
+    whatever order they are asked in (the cached block is a cache, not state), the same for
+    another platform of the same seed."""
+    p, twin = _platform(PlatformGrade(), seed=4), _platform(PlatformGrade(), seed=4)
+    assert NOISE_BLOCK_SAMPLES == 1000
+
+    def block(b):
+        rng = np.random.default_rng(np.random.SeedSequence([p.noise_seed, b]))
+        return rng.standard_normal((NOISE_BLOCK_SAMPLES, 6))
+
+    blocks = {b: block(b) for b in (0, 1, 5)}
+    for k in (0, 999, 1000, 3, 5432, 1999, 0, 5000):
+        b, row = divmod(k, NOISE_BLOCK_SAMPLES)
+        z = p.sample_normals(k)
+        assert isinstance(z, list) and z == blocks[b][row].tolist()
+        assert twin.sample_normals(k) == z
+    assert p.sample_normals(0) != p.sample_normals(NOISE_BLOCK_SAMPLES)
 
 
 def test_same_seed_same_outputs():
