@@ -107,6 +107,32 @@ def test_ports_sizes_and_state():
         StrapdownImu(AccelerometerGrade(), GyroGrade(), 0.0, np.random.default_rng(0))
 
 
+class Feedthrough(LeafSystem):
+    """A direct-feedthrough 6 -> 9 map: closes a loop from the measurement to the input."""
+
+    def __init__(self):
+        super().__init__()
+        u = self.DeclareVectorInputPort("measurement", 6)
+        self.DeclareVectorOutputPort("sensed_integrals", BasicVector(9), lambda context, out:
+                                     out.SetFromVector(np.concatenate([u.Eval(context),
+                                                                       np.zeros(3)])))
+
+
+def test_a_loop_through_the_imu_is_not_algebraic():
+    """Reference: Drake's DiagramBuilder.Build rejects algebraic loops; the measurement port
+    depends on the state only, so the IMU breaks a loop through a direct-feedthrough system
+    (as the plant, fed by control that reads the navigator, does in a flight)."""
+    builder = DiagramBuilder()
+    imu = builder.AddNamedSystem("imu", _imu())
+    loop = builder.AddNamedSystem("loop", Feedthrough())
+    assert loop.HasAnyDirectFeedthrough()
+    builder.Connect(imu.GetOutputPort("measurement"), loop.get_input_port())
+    builder.Connect(loop.get_output_port(), imu.GetInputPort("sensed_integrals"))
+    simulator = Simulator(builder.Build())  # Build would throw on an algebraic loop
+    simulator.get_mutable_context().SetTime(T0)
+    simulator.AdvanceTo(T0 + 3.5 * PERIOD)  # and the loop runs
+
+
 def test_errors_off_increments_are_the_input_differences():
     """Reference: definition: with errors off, sample k's output is
     integrals(t_k) - integrals(t_{k-1}) (first 6 elements), from the first sample on: the
