@@ -99,7 +99,7 @@ class StrapdownImu(LeafSystem):
     system keeps the last block it drew in a plain attribute, keyed by b: a cache of that pure
     function, not state (a cloned or restarted context, or another context of the same system,
     reads the same numbers; at worst it redraws a block). A block costs one generator and
-    12 B normals, about 0.1 us per sample.
+    12 B normals, about 0.1 us per sample; reading a sample's row about 0.7 us.
 
     Per-sample arithmetic: :func:`lvnav.sensors.inertial_errors.corrupt_increments_floats`,
     the plain-float form of :func:`~lvnav.sensors.inertial_errors.corrupt_increments` (DESIGN
