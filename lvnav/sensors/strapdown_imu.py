@@ -8,18 +8,41 @@ from pydrake.systems.framework import LeafSystem
 from lvnav import messages as msg
 from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.sensors.inertial_errors import (
+    N_NORMALS_PER_SAMPLE,
     ImuErrors,
     corrupt_increment_sequence,
-    corrupt_increments,
+    corrupt_increments_floats,
     draw_imu_errors,
     draw_markov_state,
+    imu_error_floats,
 )
+
+NOISE_BLOCK_SAMPLES = 1000
+"""Samples per block of noise: block b holds the normals of samples b B ... (b + 1) B - 1."""
+
+IMU_STATE = msg.VectorLayout(
+    "StrapdownImuState",
+    [
+        ("dv_S", 3, "m/s"),  # the measurement (the output port): the last sample's dv_S
+        ("dtheta_S", 3, "rad"),  # and its dtheta_S
+        ("int_specific_force_prev", 3, "m/s"),  # the input integrals at the previous sample
+        ("int_w_IB_prev", 3, "rad"),
+        ("markov_accel", 3, "m/s^2"),  # the Gauss-Markov states mu_2 now
+        ("markov_gyro", 3, "rad/s"),  # and omega_2
+        ("t_prev", 1, "s"),  # time of the previous sample
+        ("k", 1, "1"),  # index of the next sample's noise (0 for the first full increment)
+        ("latched", 1, "1"),  # 1 once the input has been latched
+    ],
+)
+"""The IMU's one discrete state group: the measurement first (the output port copies it)."""
 
 _DV = msg.SENSED_INTEGRALS.int_specific_force_B
 _DTHETA = msg.SENSED_INTEGRALS.int_w_IB_B
-
-# the sample bookkeeping state: time of the previous sample, its index, latched (1) or not (0)
-_T_PREV, _K, _LATCHED = 0, 1, 2
+_I_PREV = IMU_STATE.slices["int_specific_force_prev"].start
+_I_MARKOV = IMU_STATE.slices["markov_accel"].start
+_I_T_PREV = IMU_STATE.index("t_prev")
+_I_K = IMU_STATE.index("k")
+_I_LATCHED = IMU_STATE.index("latched")
 
 
 class StrapdownImu(LeafSystem):
@@ -46,10 +69,12 @@ class StrapdownImu(LeafSystem):
     sample's length ``t_k - t_{k-1}``, and the result is held as the output until the next
     sample.
 
-    State (discrete): the measurement (6, the output port: ``DeclareStateOutputPort``, so no
-    direct feedthrough), the input integrals at the previous sample (6), the Gauss-Markov
-    states (6: accelerometer m/s^2, gyro rad/s) and the bookkeeping (previous sample time s,
-    sample index, latched flag).
+    State (discrete): one group, ``IMU_STATE`` (21): the measurement (6), the input integrals at
+    the previous sample (6), the Gauss-Markov states (6: accelerometer m/s^2, gyro rad/s) and
+    the bookkeeping (previous sample time s, sample index, latched flag). It is read once and
+    written once per sample. The output port copies the measurement (the group's first 6
+    elements); its only prerequisite is that group (``prerequisites_of_calc``), so it has no
+    direct feedthrough.
 
     Update type: the periodic update is *unrestricted*. At one instant Drake runs every
     unrestricted update before every discrete update, so a navigator sampling at the same
@@ -65,11 +90,20 @@ class StrapdownImu(LeafSystem):
     Randomness: the run's errors (biases, scale factors, misalignments, g-sensitivity) and the
     Markov states at switch-on (stationary) are drawn once, at construction, from ``rng``
     (Python systems cannot override ``SetRandomParameters``: DESIGN section 10); then a 63-bit
-    noise seed is drawn from it. Sample k's 12 standard normals come from
-    ``default_rng(SeedSequence([noise_seed, k]))``: a pure function of the seed and the sample
-    index in the state, so re-running or cloning a context, or restarting from a saved state,
-    reproduces the same noise bitwise, with no generator to carry (and deep-copy) in an abstract
-    state. It costs about 15 us per sample.
+    noise seed is drawn from it. The noise comes in blocks of B = ``NOISE_BLOCK_SAMPLES``
+    samples: block b is ``default_rng(SeedSequence([noise_seed, b])).standard_normal((B, 12))``
+    and sample k's 12 standard normals are its row k mod B, b = k div B
+    (:meth:`sample_normals`). They are a pure function of the seed and the sample index in the
+    state, so re-running or cloning a context, or restarting from a saved state, reproduces the
+    same noise bitwise, with no generator to carry (and deep-copy) in an abstract state. The
+    system keeps the last block it drew in a plain attribute, keyed by b: a cache of that pure
+    function, not state (a cloned or restarted context, or another context of the same system,
+    reads the same numbers; at worst it redraws a block). A block costs one generator and
+    12 B normals, about 0.1 us per sample; reading a sample's row about 0.7 us.
+
+    Per-sample arithmetic: :func:`lvnav.sensors.inertial_errors.corrupt_increments_floats`,
+    the plain-float form of :func:`~lvnav.sensors.inertial_errors.corrupt_increments` (DESIGN
+    section 11), with the errors flattened once at construction.
 
     Assumptions and limitations: S = B up to the drawn misalignments (nominal mounting
     R_BS = I, lever arm zero: the IMU senses the specific force at the vehicle's reference
@@ -95,17 +129,21 @@ class StrapdownImu(LeafSystem):
         if not period_s > 0.0:
             raise ValueError(f"period_s must be > 0, got {period_s}")
         self._errors = draw_imu_errors(accel, gyro, rng)
+        self._error_floats = imu_error_floats(self._errors)
         markov0 = draw_markov_state(self._errors, rng)
         self._noise_seed = int(rng.integers(0, 2**63 - 1))
         self._period_s = period_s
+        self._block_index = -1  # the cached noise block (none yet)
+        self._block = None
 
         self._input = self.DeclareVectorInputPort("sensed_integrals",
                                                   msg.SENSED_INTEGRALS.size)
-        self._meas = self.DeclareDiscreteState(msg.IMU_INCREMENTS.size)
-        self._integrals = self.DeclareDiscreteState(6)
-        self._markov = self.DeclareDiscreteState(markov0)
-        self._sample = self.DeclareDiscreteState(3)
-        self._output = self.DeclareStateOutputPort("measurement", self._meas)
+        x0 = np.zeros(IMU_STATE.size)
+        x0[IMU_STATE.markov_accel.start:IMU_STATE.markov_gyro.stop] = markov0
+        self._xd = self.DeclareDiscreteState(x0)
+        self._output = self.DeclareVectorOutputPort(
+            "measurement", msg.IMU_INCREMENTS.size, self._calc_measurement,
+            prerequisites_of_calc={self.discrete_state_ticket(self._xd)})
         self.DeclareInitializationUnrestrictedUpdateEvent(self._latch)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, offset_s, self._update)
 
@@ -119,9 +157,19 @@ class StrapdownImu(LeafSystem):
         """The seed of the per-sample noise."""
         return self._noise_seed
 
-    def sample_rng(self, k: int) -> np.random.Generator:
-        """The generator of sample ``k``'s noise (k = 0 for the first full increment)."""
-        return np.random.default_rng(np.random.SeedSequence([self._noise_seed, int(k)]))
+    def sample_normals(self, k: int) -> list[float]:
+        """Sample ``k``'s 12 standard normals (k = 0 for the first full increment).
+
+        Row k mod B of block k div B (B = ``NOISE_BLOCK_SAMPLES``, the class docstring), in
+        :func:`~lvnav.sensors.inertial_errors.corrupt_increments`' order: w_a (3), w_g (3),
+        Markov accelerometer (3), Markov gyro (3). A fresh list.
+        """
+        b, row = divmod(int(k), NOISE_BLOCK_SAMPLES)
+        if b != self._block_index:
+            rng = np.random.default_rng(np.random.SeedSequence([self._noise_seed, b]))
+            self._block = rng.standard_normal((NOISE_BLOCK_SAMPLES, N_NORMALS_PER_SAMPLE))
+            self._block_index = b
+        return self._block[row].tolist()
 
     def samples_at_rest(self, f_B, w_IB_B, n: int, rng: np.random.Generator):
         """n samples of this IMU (its own drawn errors) standing still before the run starts.
@@ -146,37 +194,40 @@ class StrapdownImu(LeafSystem):
     def period_s(self) -> float:
         return self._period_s
 
-    # -- events ---------------------------------------------------------------------------
+    # -- events and the output ----------------------------------------------------------
 
-    def _store_latch(self, context, state, integrals: np.ndarray) -> None:
-        state.get_mutable_discrete_state(self._integrals).SetFromVector(integrals)
-        state.get_mutable_discrete_state(self._sample).SetFromVector(
-            np.array([context.get_time(), 0.0, 1.0]))
+    def _calc_measurement(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[0:6])
+
+    def _store_latch(self, context, state, x: list, now: list) -> None:
+        """Latch the input integrals ``now`` and the time into the state ``x`` (a list)."""
+        x[_I_PREV:_I_PREV + 6] = now
+        x[_I_T_PREV] = context.get_time()
+        x[_I_K] = 0.0
+        x[_I_LATCHED] = 1.0
+        state.get_mutable_discrete_state(self._xd).SetFromVector(x)
 
     def _latch(self, context, state):
-        u = self._input.Eval(context)
-        self._store_latch(context, state, np.concatenate([u[_DV], u[_DTHETA]]))
+        u = self._input.Eval(context).tolist()
+        self._store_latch(context, state, context.get_discrete_state(self._xd).get_value()
+                          .tolist(), u[_DV] + u[_DTHETA])
 
     def _update(self, context, state):
-        u = self._input.Eval(context)
-        now = np.concatenate([u[_DV], u[_DTHETA]])
-        t_prev, k, latched = context.get_discrete_state(self._sample).get_value()
-        if latched == 0.0:
-            self._store_latch(context, state, now)
+        x = context.get_discrete_state(self._xd).get_value().tolist()
+        u = self._input.Eval(context).tolist()
+        now = u[_DV] + u[_DTHETA]
+        if x[_I_LATCHED] == 0.0:
+            self._store_latch(context, state, x, now)
             return
         t = context.get_time()
-        dt = t - t_prev
+        dt = t - x[_I_T_PREV]
         if dt <= 0.0:
             return  # a sample at the latch instant: nothing has elapsed
-        prev = context.get_discrete_state(self._integrals).get_value()
-        delta = now - prev
-        markov = context.get_discrete_state(self._markov).get_value()
-        dv_S, dtheta_S, markov_next = corrupt_increments(delta[0:3], delta[3:6], dt,
-                                                         self._errors, markov,
-                                                         self.sample_rng(int(k)))
-        state.get_mutable_discrete_state(self._meas).SetFromVector(
-            np.concatenate([dv_S, dtheta_S]))
-        state.get_mutable_discrete_state(self._integrals).SetFromVector(now)
-        state.get_mutable_discrete_state(self._markov).SetFromVector(markov_next)
-        state.get_mutable_discrete_state(self._sample).SetFromVector(
-            np.array([t, k + 1.0, 1.0]))
+        k = x[_I_K]
+        p = x[_I_PREV:_I_PREV + 6]
+        dv_S, dtheta_S, markov = corrupt_increments_floats(
+            (now[0] - p[0], now[1] - p[1], now[2] - p[2]),
+            (now[3] - p[3], now[4] - p[4], now[5] - p[5]), dt, self._error_floats,
+            x[_I_MARKOV:_I_MARKOV + 6], self.sample_normals(int(k)))
+        state.get_mutable_discrete_state(self._xd).SetFromVector(
+            [*dv_S, *dtheta_S, *now, *markov, t, k + 1.0, 1.0])
