@@ -4,8 +4,15 @@ The tests are in three tiers (DESIGN section 3): ``unit/`` (plain model function
 simulation), ``component/`` (one element or a few in a small diagram) and ``flight/`` (the
 reference diagrams flown). Every test that flies more than a few seconds of a diagram is marked
 ``slow``: ``pytest -m "not slow"`` is the inner loop, CI runs everything.
+
+The disk cache of the guidance programmes (:mod:`lvnav.programmes`) points at a folder of the
+test session's own, never the user's: the session (or, under xdist, the controller, whose
+environment the workers inherit) creates it, sets ``LVNAV_CACHE_DIR`` and removes it at the end.
 """
 
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -21,6 +28,30 @@ GNSS_COPY = REPO / "tests" / "data" / "gnss"
 """The project's copy of the GNSS reference files the tests use (tests/data/gnss/README.md)."""
 GNSS_SHARED = REPO.parent / "shared" / "refdata" / "gnss"
 """The shared reference folder beside the repository, preferred when it exists."""
+
+
+_CACHE_ENV = "LVNAV_CACHE_DIR"  # lvnav.programmes.CACHE_ENV, not imported before configure
+
+
+def pytest_configure(config):
+    """The session's own programme cache (an xdist worker keeps its controller's)."""
+    if hasattr(config, "workerinput"):
+        return
+    config._lvnav_cache_env = os.environ.get(_CACHE_ENV)
+    config._lvnav_cache_dir = tempfile.mkdtemp(prefix="lvnav-test-cache-")
+    os.environ[_CACHE_ENV] = config._lvnav_cache_dir
+
+
+def pytest_unconfigure(config):
+    folder = getattr(config, "_lvnav_cache_dir", None)
+    if folder is None:
+        return
+    previous = config._lvnav_cache_env
+    if previous is None:
+        os.environ.pop(_CACHE_ENV, None)
+    else:
+        os.environ[_CACHE_ENV] = previous
+    shutil.rmtree(folder, ignore_errors=True)
 
 
 def gnss_data_directory() -> Path:
