@@ -15,7 +15,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from scipy.io import netcdf_file
 
 from lvnav import messages as msg
 
@@ -62,6 +61,8 @@ def write_timeseries(path: str | Path, t_s: np.ndarray,
             of element ``f`` is ``<prefix>.<f>`` with its unit from the layout.
         attributes: global attributes (scenario name, seed, frames ...).
     """
+    from scipy.io import netcdf_file  # deferred: building and flying a diagram needs no scipy
+
     with atomic_path(path) as tmp:
         f = netcdf_file(str(tmp), "w", version=2)
         try:
@@ -84,5 +85,7 @@ def write_timeseries(path: str | Path, t_s: np.ndarray,
 
 def read_timeseries(path: str | Path) -> dict[str, np.ndarray]:
     """Read a file written by :func:`write_timeseries` back into arrays."""
+    from scipy.io import netcdf_file
+
     with netcdf_file(str(path), "r", mmap=False) as f:
         return {name: np.array(var[:]) for name, var in f.variables.items()}

@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from lvnav.analysis.orbit import apsis_radii
 from lvnav.earth import GM_M3_S2, gravitation
@@ -81,6 +80,8 @@ def _dynamics(n_zonal):
 
 
 def _propagate(y, t0, t1, thrust_dir, upper, n_zonal, events=None):
+    from scipy.integrate import solve_ivp  # deferred: used at burnout; ~1 s to import
+
     if t1 <= t0:
         return y, None
     sol = solve_ivp(_dynamics(n_zonal), (t0, t1), y, method="DOP853", rtol=1e-10, atol=1e-6,

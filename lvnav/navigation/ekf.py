@@ -88,8 +88,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.stats import chi2
 
 from lvnav.earth import GM_M3_S2
 from lvnav.frames import LaunchFrame, quat_from_rotation_vector, quat_multiply
@@ -422,6 +420,8 @@ def van_loan(F, Qc, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     and for a covariance propagated at a low rate; it costs 0.3 to 8 ms, against about 11 us
     for :func:`discretize`.
     """
+    from scipy.linalg import expm  # deferred: scipy costs about a second to import
+
     F = np.asarray(F, dtype=float)
     n = F.shape[0]
     Qc = np.asarray(Qc, dtype=float)
@@ -522,6 +522,8 @@ def propagate_bias_estimates(b_a, b_g, dt_s: float, noise: ProcessNoise):
 @functools.lru_cache(maxsize=128)
 def chi2_threshold(probability: float, dof: int) -> float:
     """The gate: the chi-square quantile of ``probability`` with ``dof`` degrees of freedom."""
+    from scipy.stats import chi2  # deferred: scipy.stats costs about a second to import
+
     return float(chi2.ppf(probability, dof))
 
 

@@ -15,7 +15,6 @@ arrays.
 import math
 
 import numpy as np
-from scipy.special import erf
 
 from lvnav.models.gnss.constants import PI, SECONDS_PER_DAY, C
 
@@ -103,6 +102,8 @@ def ionosphere_height_factor(height_m, peak_m=IONOSPHERE_PEAK_HEIGHT_M,
     ionosphere. Limitations: one layer, no plasmasphere (a few TECU above 1000 km in reality),
     the same factor for every line of sight (the obliquity is the ground receiver's).
     """
+    from scipy.special import erf  # deferred: scipy.special costs ~0.5 s to import
+
     z = (np.asarray(height_m, dtype=float) - peak_m) / scale_m
     return erf(np.exp(-0.5 * z) / math.sqrt(2.0))
 
