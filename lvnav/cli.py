@@ -1,16 +1,24 @@
 """The ``lvnav`` command (DESIGN section 8).
 
-    lvnav run SCENARIO [-o DIR] [--seed N] [--set dotted.field=value ...]
+    lvnav run SCENARIO [-o DIR] [--seed N] [--set dotted.field=value ...] [--no-figures]
+    lvnav figures DIR
     lvnav diagram SCENARIO -o FILE [--seed N] [--set ...]
+    lvnav montecarlo SCENARIO --runs N [-o DIR] [--workers K] [--figures] ...
 
 Bad input (a scenario that does not load or validate, an override that names no field) gives one
 message naming the file and the field on stderr and exit status 2, with no traceback and nothing
 written.
+
+``run`` writes its results first (each file atomically, ``summary.json`` last), then draws the
+figures in a child process from what it wrote (``logs.npz``), as ``lvnav figures DIR`` redraws
+them: figures that cannot be drawn leave the results whole, and are reported as one line with
+exit status 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import shutil
 import subprocess
@@ -22,6 +30,14 @@ from lvnav.scenario import ScenarioError, load_scenario, to_yaml
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
+
+LOGS_FILE = "logs.npz"
+"""The arrays the figures of a run are drawn from (:func:`lvnav.simulation.figure_logs`)."""
+CAMPAIGN_FIGURE = "campaign"
+_RUN_FIGURE = re.compile(r"^(flight|ascent|gps_visibility|navigation_error_\w+"
+                         r"|navigation_velocity_error_\w+|satellites_used_\w+)\.(png|svg)$")
+"""The names of the figures ``run`` draws (an earlier run's are removed before a new one's
+results are written, so that the folder never shows figures of other results)."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -39,6 +55,14 @@ def _parser() -> argparse.ArgumentParser:
     scenario_args(run)
     run.add_argument("-o", "--output", default="out", help="results folder (default: out)")
     run.add_argument("--quiet", action="store_true", help="no progress or summary table")
+    run.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
+                     help="draw the figures (PNG and SVG) after the results are written "
+                          "(default: on)")
+
+    fig = sub.add_parser("figures", help="draw the figures of a run's (or a campaign's) "
+                                         "results folder")
+    fig.add_argument("folder", help="a folder written by lvnav run or lvnav montecarlo")
+    fig.add_argument("--quiet", action="store_true", help="no list of the files written")
 
     dia = sub.add_parser("diagram", help="export the diagram graph (DOT; SVG/PNG via Graphviz)")
     scenario_args(dia)
@@ -63,6 +87,9 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("-o", "--output", default="campaign",
                     help="campaign folder, resumed if it exists (default: campaign)")
     mc.add_argument("--quiet", action="store_true", help="no progress or summary table")
+    mc.add_argument("--figures", action=argparse.BooleanOptionalAction, default=False,
+                    help="draw the histograms of the runs' summaries (campaign.png|svg) "
+                         "(default: off)")
     return p
 
 
@@ -75,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "montecarlo":
         return _montecarlo(args)
+    if args.command == "figures":
+        return _figures(Path(args.folder), args.quiet)
     try:
         scenario = load_scenario(args.scenario, args.overrides, args.seed)
     except ScenarioError as e:
@@ -84,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         if out.exists() and not out.is_dir():
             return _fail(f"{out}: the output must be a folder, and this is a file",
                          EXIT_BAD_INPUT)
-        return _run(scenario, out, args.quiet)
+        return _run(scenario, out, args.quiet, args.figures)
     return _diagram(scenario, Path(args.output), args.max_depth)
 
 
@@ -134,16 +163,8 @@ def _print_summary(s: dict) -> None:
           f"({s['real_time_factor']:.0f} x real time)")
 
 
-def _run(scenario, out: Path, quiet: bool) -> int:
-    from lvnav.analysis.plots import (
-        gps_visibility_figure,
-        integrated_navigation_figures,
-        navigation_error_figures,
-        save_figure,
-        trajectory_figure,
-    )
-    from lvnav.results import write_json, write_text, write_timeseries
-    from lvnav.simulation import gps_visibility, run, summary, terminal_point_s
+def _run(scenario, out: Path, quiet: bool, figures: bool = True) -> int:
+    from lvnav.simulation import run, summary
 
     def progress(t, end):
         if not quiet:
@@ -151,6 +172,37 @@ def _run(scenario, out: Path, quiet: bool) -> int:
 
     result = run(scenario, progress=progress)
     s = summary(result)
+    _write_results(result, s, out)
+    if not quiet:
+        _print_summary(s)
+    status = 0
+    if figures:
+        if not quiet:
+            print("drawing the figures ...", file=sys.stderr, flush=True)
+        drawn, problem = figures_in_child(out)
+        if problem is not None:
+            status = _fail(f"{out}: the figures could not be drawn: {problem} (the results "
+                           "are complete)", EXIT_FAILED)
+        elif not quiet:
+            print(f"figures: {len(drawn)} files (PNG and SVG)")
+    if not quiet:
+        print(f"results in {out}/")
+    return status
+
+
+def _write_results(result, s: dict, out: Path) -> None:
+    """The results of a run, each file atomically, the summary last (its presence means the
+    run completed); the figures of an earlier run in ``out`` are removed first."""
+    import numpy as np
+
+    from lvnav.results import atomic_path, write_json, write_text, write_timeseries
+    from lvnav.simulation import figure_logs
+
+    scenario = result.scenario
+    if out.is_dir():
+        for old in out.iterdir():
+            if _RUN_FIGURE.match(old.name) and old.is_file():
+                old.unlink()
     attrs = {"scenario": scenario.name, "seed": str(scenario.seed),
              "frames": "I: Earth-centred inertial; B: body (X to the nose); see lvnav docs",
              "source": "lvnav run"}
@@ -163,32 +215,126 @@ def _run(scenario, out: Path, quiet: bool) -> int:
                          {"navigation_error": (msg.NAVIGATION_ERROR, ne)},
                          {**attrs, "frames": "L: launch frame (INCS), inertial"})
     write_text(out / "scenario.yaml", to_yaml(scenario))
-    title = f"{scenario.name} (seed {scenario.seed})"
-    fig = trajectory_figure(result.t_s, result.truth, result.flight, result.events, title)
-    save_figure(fig, out / "flight")
-    solid_end = max(st.separation_s for st in result.built.params.timeline.solid_stages)
-    fig = trajectory_figure(result.t_s, result.truth, result.flight, result.events,
-                            f"{title}: ascent", t_max_s=solid_end + 30.0)
-    save_figure(fig, out / "ascent")
-    if result.navigation_error is not None and len(result.navigation_error):
-        _, t_sep = terminal_point_s(result)
-        for stem, fig in navigation_error_figures(result.navigation_error, result.events,
-                                                  f"{title}, {scenario.navigation}", t_sep):
-            save_figure(fig, out / stem)
-        if result.filter_status is not None and len(result.filter_status):
-            for stem, fig in integrated_navigation_figures(
-                    result.navigation_error, result.filter_status, result.gps_status,
-                    result.events, f"{title}, {scenario.navigation}", t_sep,
-                    scenario.integration):
-                save_figure(fig, out / stem)
-    if result.gps_status is not None:
-        visibility = gps_visibility(result)
-        save_figure(gps_visibility_figure(visibility, result.events, title),
-                    out / "gps_visibility")
+    with atomic_path(out / LOGS_FILE) as tmp, open(tmp, "wb") as f:
+        np.savez(f, **figure_logs(result))
     write_json(out / "summary.json", s)  # last: its presence means the run completed
+
+
+# -- figures -----------------------------------------------------------------------------------
+
+
+class NoResults(ValueError):
+    """A folder with neither a run's ``logs.npz`` nor a campaign's run records."""
+
+
+def draw_figures(folder: str | Path) -> list[Path]:
+    """Draw the figures of a results folder, each written atomically as PNG and SVG: a run's
+    (``lvnav run``: from its ``logs.npz``) or a campaign's (``lvnav montecarlo``: the
+    histograms of its runs' summaries). Returns the files written.
+
+    Raises:
+        NoResults: the folder holds neither.
+    """
+    folder = Path(folder)
+    logs_path = folder / LOGS_FILE
+    if logs_path.is_file():
+        import numpy as np
+
+        from lvnav.analysis.plots import run_figures, save_figure
+
+        with np.load(logs_path, allow_pickle=False) as f:
+            logs = {name: f[name] for name in f.files}
+        written = []
+        for stem, fig in run_figures(logs):
+            written += save_figure(fig, folder / stem)
+        return written
+    from lvnav import montecarlo as mc
+
+    if (folder / mc.RUNS_FOLDER).is_dir() or (folder / mc.CAMPAIGN_FILE).is_file():
+        return _campaign_figures(folder)
+    raise NoResults(f"{folder}: no results to draw (neither a run's {LOGS_FILE} nor a "
+                    f"campaign's {mc.RUNS_FOLDER}/)")
+
+
+def _campaign_figures(folder: Path) -> list[Path]:
+    """The histograms of the default summary fields over a campaign's finished runs (the
+    fields no run has are left out; none at all: no figure)."""
+    import yaml
+
+    from lvnav import montecarlo as mc
+    from lvnav.analysis.plots import campaign_figure, save_figure
+
+    campaign = mc.load_campaign(folder)
+    values = {}
+    for name, field in mc.DEFAULT_FIELDS.items():
+        v = []
+        for record in campaign.results:
+            try:
+                x = field(record["summary"])
+            except (KeyError, IndexError, TypeError):
+                continue
+            if x is not None:
+                v.append(float(x))
+        if v:
+            values[name] = v
+    if not values:
+        return []
+    title = folder.name
+    scenario_file = folder / mc.SCENARIO_FILE
+    if scenario_file.is_file():
+        title = yaml.safe_load(scenario_file.read_text(encoding="utf-8")).get("name") or title
+    return save_figure(campaign_figure(values, f"{title}, {len(campaign.results)} runs"),
+                       folder / CAMPAIGN_FIGURE)
+
+
+def _figure_task(folder: str) -> dict:
+    """:func:`draw_figures` as the child process runs it: ``{"written": [files], "problem":
+    None}``, or no files and the problem in one line; it never raises."""
+    try:
+        return {"written": [str(p) for p in draw_figures(folder)], "problem": None}
+    except Exception as e:  # any failure of the figures, reported by the parent in one line
+        return {"written": [], "problem": f"{type(e).__name__}: {e}".splitlines()[0]}
+
+
+_CHILD = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
+          "from lvnav.cli import _figure_task; print(json.dumps(_figure_task(sys.argv[2])))")
+"""The child's program: the parent's import path (so the same lvnav draws), then the task."""
+
+
+def figures_in_child(folder: Path) -> tuple[list[str], str | None]:
+    """Draw the figures of ``folder`` in a fresh interpreter with this one's import path, so
+    that a figure that fails or crashes cannot touch the results written before. Unlike the
+    ``spawn`` start method it does not import the caller's ``__main__`` again. Returns (files
+    written, None) or ([], the problem in one line); what the child wrote on stderr
+    (warnings) is passed on."""
+    done = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(sys.path), str(folder)],
+                          capture_output=True, text=True)
+    try:
+        answer = json.loads(done.stdout.strip().splitlines()[-1])
+        written, problem = list(answer["written"]), answer["problem"]
+    except (IndexError, ValueError, KeyError, TypeError):
+        lines = [line for line in done.stderr.splitlines() if line.strip()]
+        if done.returncode < 0:
+            return [], f"the figure process was killed by signal {-done.returncode}"
+        return [], (f"the figure process exited with status {done.returncode}"
+                    + (f": {lines[-1].strip()}" if lines else ""))
+    if done.stderr:
+        sys.stderr.write(done.stderr)
+    return written, problem
+
+
+def _figures(folder: Path, quiet: bool) -> int:
+    if not folder.is_dir():
+        return _fail(f"{folder}: no such results folder", EXIT_BAD_INPUT)
+    try:
+        written = draw_figures(folder)
+    except NoResults as e:
+        return _fail(str(e), EXIT_BAD_INPUT)
+    except Exception as e:  # one line, no traceback: the results themselves are untouched
+        return _fail(f"{folder}: the figures could not be drawn: {type(e).__name__}: {e}"
+                     .splitlines()[0], EXIT_FAILED)
     if not quiet:
-        _print_summary(s)
-        print(f"results in {out}/")
+        print(f"wrote {len(written)} files in {folder}/")
     return 0
 
 
@@ -304,6 +450,12 @@ def _montecarlo(args) -> int:
             for name, st in stats.items():
                 print(f"{name:30s} {st['median']:12.4g} {st['p05']:12.4g} {st['p95']:12.4g}")
     problems = []
+    if args.figures and result.results:
+        drawn, problem = figures_in_child(Path(result.folder))
+        if problem is not None:
+            problems.append(f"the figures could not be drawn: {problem}")
+        elif not args.quiet:
+            print(f"figures: {', '.join(Path(p).name for p in drawn) or 'none'}")
     if result.failed:
         problems.append(f"{len(result.failed)} run(s) failed (seeds {_seed_list(result.failed)};"
                         f" see {result.folder}/{mc.RUNS_FOLDER}/seed_*.failed.json)")

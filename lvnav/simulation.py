@@ -378,3 +378,43 @@ def summary(result: RunResult) -> dict:
         out["last_event"] = {"name": last.name, "t_s": last.t_s,
                              **state_summary(result, result.event_states[last.name])}
     return out
+
+
+def figure_logs(result: RunResult) -> dict[str, np.ndarray]:
+    """What the figures of a run are drawn from, as plain arrays (``lvnav run`` writes them to
+    ``logs.npz``; ``lvnav figures`` and :func:`lvnav.analysis.plots.run_figures` read them):
+
+    - ``scenario``, ``seed``, ``navigation``, ``integration``: the run's names (0-d arrays);
+    - ``t_s``, ``truth``, ``flight``: the logs (TRUTH_STATE and FLIGHT_QUANTITIES rows);
+    - ``event_names``, ``event_t_s``: the staging events of the run (not the flight events);
+    - ``solid_end_s``: the last solid stage's separation (the ascent figure's span);
+    - with an INS, ``navigation_error`` (NAVIGATION_ERROR rows) and ``terminal_point_s``; with
+      an integration scheme, ``filter_status``; with GPS, ``gps_status`` and the visibility
+      along the trajectory (:func:`gps_visibility`): ``gps_visibility_t_s``,
+      ``gps_visibility_n_visible``, ``gps_visibility_n_tracked``, ``gps_visibility_pdop``.
+    """
+    scenario = result.scenario
+    out = {
+        "scenario": np.array(scenario.name), "seed": np.array(scenario.seed),
+        "navigation": np.array(scenario.navigation),
+        "integration": np.array(scenario.integration),
+        "t_s": result.t_s, "truth": result.truth, "flight": result.flight,
+        "event_names": np.array([e.name for e in result.events], dtype=str),
+        "event_t_s": np.array([e.t_s for e in result.events], dtype=float),
+        "solid_end_s": np.array(max(st.separation_s
+                                    for st in result.built.params.timeline.solid_stages)),
+    }
+    if result.navigation_error is not None and len(result.navigation_error):
+        out["navigation_error"] = result.navigation_error
+        out["terminal_point_s"] = np.array(terminal_point_s(result)[1])
+        if result.filter_status is not None and len(result.filter_status):
+            out["filter_status"] = result.filter_status
+    if result.gps_status is not None:
+        out["gps_status"] = result.gps_status
+        visibility = gps_visibility(result)
+        if visibility is not None:
+            out["gps_visibility_t_s"] = visibility.t_s
+            out["gps_visibility_n_visible"] = visibility.n_visible
+            out["gps_visibility_n_tracked"] = visibility.n_tracked
+            out["gps_visibility_pdop"] = visibility.pdop
+    return out

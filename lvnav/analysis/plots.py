@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import matplotlib
 
@@ -236,3 +237,58 @@ def integrated_navigation_figures(errors: np.ndarray, filter_status: np.ndarray,
     out.append(_satellites_used_figure(filter_status, gps_status, events, title, t_max_s,
                                        scheme))
     return out
+
+
+def run_figures(logs):
+    """The figures of one run, the ones ``lvnav run`` draws, from its ``logs.npz``
+    (``lvnav.simulation.figure_logs``: a mapping of arrays): the flight and the ascent; with an
+    INS, the paper's Fig. 6-9; with an integration scheme, the same beside the filter's ±3σ,
+    the velocity errors and the satellites used; with GPS, the visibility. Yields
+    (stem, figure), one figure at a time, for :func:`save_figure`."""
+    events = [msg.StageEvent(str(name), float(t))
+              for name, t in zip(logs["event_names"], logs["event_t_s"], strict=True)]
+    title = f"{logs['scenario'][()]} (seed {int(logs['seed'])})"
+    t_s, truth, flight = logs["t_s"], logs["truth"], logs["flight"]
+    yield "flight", trajectory_figure(t_s, truth, flight, events, title)
+    yield "ascent", trajectory_figure(t_s, truth, flight, events, f"{title}: ascent",
+                                      t_max_s=float(logs["solid_end_s"]) + 30.0)
+    if "navigation_error" in logs:
+        errors = logs["navigation_error"]
+        nav_title = f"{title}, {logs['navigation'][()]}"
+        t_sep = float(logs["terminal_point_s"])
+        yield from navigation_error_figures(errors, events, nav_title, t_sep)
+        if "filter_status" in logs:
+            yield from integrated_navigation_figures(
+                errors, logs["filter_status"], logs.get("gps_status"), events, nav_title,
+                t_sep, str(logs["integration"][()]))
+    if "gps_visibility_t_s" in logs:
+        visibility = SimpleNamespace(t_s=logs["gps_visibility_t_s"],
+                                     n_visible=logs["gps_visibility_n_visible"],
+                                     n_tracked=logs["gps_visibility_n_tracked"],
+                                     pdop=logs["gps_visibility_pdop"])
+        yield "gps_visibility", gps_visibility_figure(visibility, events, title)
+
+
+def campaign_figure(values: dict[str, np.ndarray], title: str):
+    """Histograms of a campaign's summary fields over its runs, one panel per field of
+    ``values`` ({field: the runs' values}), each with its median (solid) and its 5th and 95th
+    percentiles (dashed)."""
+    n = len(values)
+    cols = min(3, n)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.8 * cols, 2.8 * rows), squeeze=False)
+    for ax, (name, v) in zip(list(axes.flat)[:n], values.items(), strict=True):
+        v = np.asarray(v, dtype=float)
+        ax.hist(v, bins=int(np.clip(np.ceil(np.sqrt(v.size)), 1, 40)), color="C0", alpha=0.8)
+        p05, median, p95 = np.percentile(v, [5, 50, 95])
+        ax.axvline(median, color="C3", lw=1.2)
+        for p in (p05, p95):
+            ax.axvline(p, color="C3", lw=0.9, ls="--")
+        ax.set_title(f"{name} (n = {v.size})", fontsize=9)
+        ax.tick_params(labelsize=8)
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.suptitle(f"{title}: the runs' summaries (median, 5th and 95th percentiles)")
+    fig.tight_layout()
+    return fig
