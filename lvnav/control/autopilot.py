@@ -10,8 +10,8 @@ from pydrake.systems.framework import LeafSystem
 
 from lvnav import messages as msg
 from lvnav.control.vehicle_model import NominalVehicle
-from lvnav.earth import OMEGA_E_RAD_S
-from lvnav.frames import LaunchFrame, geodetic_from_xyz, quat_conjugate, quat_multiply
+from lvnav.earth import A_M, OMEGA_E_RAD_S
+from lvnav.frames import LaunchFrame, geodetic_from_xyz, quat_multiply_xyz
 from lvnav.models.standard_atmosphere import default_table
 
 
@@ -34,30 +34,52 @@ class AutopilotConfig:
     tvc_time_constant_s: float = 0.03  # the nozzle servo's first-order lag
 
 
-def attitude_error(q_LB_cmd: np.ndarray, q_LB: np.ndarray) -> np.ndarray:
-    """Rotation vector (rad, in B) that takes the commanded body axes to the actual ones."""
-    q = quat_multiply(quat_conjugate(q_LB_cmd), q_LB)
-    if q[0] < 0.0:
-        q = -q
-    s = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+def attitude_error(q_LB_cmd, q_LB) -> tuple[float, float, float]:
+    """Rotation vector (rad, in B) that takes the commanded body axes to the actual ones.
+
+    On 4-sequences of floats (scalar first), in plain float arithmetic (the per-sample hot
+    path, DESIGN section 11): ``2 atan2(s, e0) / s (e1, e2, e3)`` of the error quaternion
+    ``e = conj(q_cmd) (x) q`` taken with e0 >= 0 (the short way), s = |(e1, e2, e3)|.
+    """
+    c0, c1, c2, c3 = q_LB_cmd
+    e0, e1, e2, e3 = quat_multiply_xyz((c0, -c1, -c2, -c3), q_LB)
+    if e0 < 0.0:
+        e0, e1, e2, e3 = -e0, -e1, -e2, -e3
+    s = math.sqrt(e1 * e1 + e2 * e2 + e3 * e3)
     if s < 1e-12:
-        return 2.0 * q[1:4]
-    return (2.0 * math.atan2(s, q[0]) / s) * q[1:4]
+        return 2.0 * e1, 2.0 * e2, 2.0 * e3
+    k = 2.0 * math.atan2(s, e0) / s
+    return k * e1, k * e2, k * e3
 
 
-def desired_acceleration(theta: np.ndarray, w_err: np.ndarray, wn: float, zeta: float,
-                         stiffness_extra: float = 0.0, max_rate: float = math.inf) -> np.ndarray:
+def desired_acceleration(theta, w_err, wn: float, zeta: float, stiffness_extra: float = 0.0,
+                         max_rate: float = math.inf) -> tuple[float, float, float]:
     """Angular acceleration (rad/s^2) of a PD attitude loop, written as a rate loop around a
     rate command ``w_des = -(wn^2 + k) / (2 zeta wn) theta`` (limited to ``max_rate``), so that
     small errors give the second-order response (wn, zeta) and large ones a rate-limited slew.
-    ``stiffness_extra`` adds stiffness that cancels an aerodynamic instability."""
+    ``stiffness_extra`` adds stiffness that cancels an aerodynamic instability.
+
+    ``theta`` (rad) and ``w_err`` (rad/s) are 3-sequences of floats; plain float arithmetic.
+    """
     kd = 2.0 * zeta * wn
-    w_des = -((wn * wn + stiffness_extra) / kd) * theta
+    c = -((wn * wn + stiffness_extra) / kd)
+    w0, w1, w2 = c * theta[0], c * theta[1], c * theta[2]
     if max_rate < math.inf:
-        n = np.linalg.norm(w_des)
+        n = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         if n > max_rate:
-            w_des *= max_rate / n
-    return -kd * (w_err - w_des)
+            f = max_rate / n
+            w0, w1, w2 = w0 * f, w1 * f, w2 * f
+    m = -kd
+    return m * (w_err[0] - w0), m * (w_err[1] - w1), m * (w_err[2] - w2)
+
+
+def _clip(x: float, limit: float) -> float:
+    """``x`` limited to [-limit, limit]."""
+    if x < -limit:
+        return -limit
+    if x > limit:
+        return limit
+    return x
 
 
 class Autopilot(LeafSystem):
@@ -93,7 +115,11 @@ class Autopilot(LeafSystem):
         ``0.3 wn^3``) while the upper stage burns, so that the thrust line's misalignment torque
         leaves no steady pointing error.
 
-    Outputs are discrete states (no feedthrough), one sample of computation delay.
+    Outputs are discrete states (no feedthrough), one sample of computation delay. The
+    per-sample arithmetic is plain floats (DESIGN section 11), in the order of the numpy form
+    it replaced (the same bits); the four state groups stay apart, so that the outputs remain
+    state output ports (a calc that copies a slice of one merged group costs more per sample
+    than the three writes it saves).
     """
 
     def __init__(self, config: AutopilotConfig, vehicle: NominalVehicle, frame: LaunchFrame,
@@ -109,6 +135,17 @@ class Autopilot(LeafSystem):
         top = stack.n_stages
         _, _, self._ixx_top, self._iyy_top = stack.properties(
             top, False, stack.full_mass(top, False))
+        self._throttle = msg.GUIDANCE_COMMAND.index("throttle")
+        # the schedules as floats, read per sample; each solid burn with its peak thrust
+        self._t_end = float(vehicle.t_s[-1])
+        self._stage = vehicle.stage.tolist()
+        self._arm = vehicle.arm_m.tolist()
+        self._ixx = vehicle.Ixx.tolist()
+        self._iyy = vehicle.Iyy.tolist()
+        self._burns = [(st.ignition_s, st.burnout_s, motor, max(motor.vacuum_thrust_N))
+                       for st, motor in zip(vehicle.timeline.solid_stages, vehicle.motors,
+                                            strict=True)]
+        self._ceiling_m = vehicle.aero.ceiling_m
         self._cmd = self.DeclareVectorInputPort("guidance_command", msg.GUIDANCE_COMMAND.size)
         self._nav = self.DeclareAbstractInputPort("nav_solution",
                                                   AbstractValue.Make(msg.NAV_INVALID))
@@ -122,64 +159,88 @@ class Autopilot(LeafSystem):
         self.DeclareStateOutputPort("racs_torque", self._racs)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, start_time_s, self._update)
 
+    def _thrust_and_peak(self, t: float) -> tuple[float, float]:
+        """The nominal vacuum thrust (N) at ``t`` and the peak of the solid stage burning
+        (``NominalVehicle.thrust_at`` and ``peak_thrust`` in one pass; 0, 0 if none)."""
+        for ignition, burnout, motor, peak in self._burns:
+            if ignition <= t <= burnout:
+                return motor.vacuum_thrust(t - ignition), peak
+        return 0.0, 0.0
+
     def _dynamic_pressure_mach(self, nav) -> tuple[float, float]:
-        p_I = self._p_IL + self._R_IL @ nav.p_L
-        v_I = self._R_IL @ nav.v_L
-        _, _, h = geodetic_from_xyz(float(p_I[0]), float(p_I[1]), float(p_I[2]))
-        if h > self._veh.aero.ceiling_m:
+        # the two matrix products stay numpy's: its 3x3 product rounds in an order (fused
+        # multiply-adds) that plain float sums do not reproduce
+        x, y, z = (self._p_IL + self._R_IL @ nav.p_L).tolist()
+        # the geodetic height is at least r - a: well above the ceiling, skip the geodetic
+        if math.sqrt(x * x + y * y + z * z) - A_M > self._ceiling_m + 1.0:
             return 0.0, 0.0
-        v_rel = v_I - OMEGA_E_RAD_S * np.array([-p_I[1], p_I[0], 0.0])
+        _, _, h = geodetic_from_xyz(x, y, z)
+        if h > self._ceiling_m:
+            return 0.0, 0.0
+        v0, v1, v2 = (self._R_IL @ nav.v_L).tolist()
+        v0 = v0 - OMEGA_E_RAD_S * -y
+        v1 = v1 - OMEGA_E_RAD_S * x
+        v2 = v2 - OMEGA_E_RAD_S * 0.0
         _, _, rho, a = self._atm.at(h)
-        speed = float(np.linalg.norm(v_rel))
+        speed = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
         return 0.5 * rho * speed * speed, speed / a
 
     def _update(self, context, state):
         t = context.get_time()
         nav = self._nav.Eval(context)
-        tvc, roll, racs = np.zeros(2), np.zeros(1), np.zeros(3)
-        integral = context.get_discrete_state(self._integral).get_value().copy()
+        tvc, roll, racs = (0.0, 0.0), 0.0, (0.0, 0.0, 0.0)
+        integral = None  # unchanged: Drake hands the update the current values to start from
         if nav.valid:
-            cmd = self._cmd.Eval(context)
-            theta = attitude_error(cmd[0:4], nav.q_LB)
-            w_err = nav.w_IB_B - cmd[4:7]
+            cmd = self._cmd.Eval(context).tolist()
+            theta = attitude_error(cmd[0:4], nav.q_LB.tolist())
+            w0, w1, w2 = nav.w_IB_B.tolist()
+            w_err = (w0 - cmd[4], w1 - cmd[5], w2 - cmd[6])
             g = self._g
             veh = self._veh
-            thrust = veh.thrust_at(t) if t >= 0.0 else 0.0
+            thrust, peak = self._thrust_and_peak(t)
+            if t < 0.0:
+                thrust = 0.0
             # the nozzle steers while its stage delivers at least a tenth of its peak thrust;
             # in the tail-off and the coasts the RACS holds the attitude
-            if thrust > 0.1 * veh.peak_thrust(t) and t < veh.t_s[-1]:
+            if thrust > 0.1 * peak and t < self._t_end:
                 i = veh.index(t)
-                k = int(veh.stage[i])
+                k = self._stage[i]
                 wn = g.tvc_natural_frequency_rad_s[min(k, len(g.tvc_natural_frequency_rad_s)) - 1]
                 qbar, mach = self._dynamic_pressure_mach(nav)
                 unstable = max(qbar * veh.aero_instability(t, mach), 0.0) if qbar > 0 else 0.0
-                alpha = desired_acceleration(theta, w_err, wn, g.tvc_damping, unstable)
-                effectiveness = thrust * veh.arm_m[i] / veh.Iyy[i]
-                tvc[0] = alpha[2] / effectiveness
-                tvc[1] = alpha[1] / effectiveness
+                _, alpha_y, alpha_z = desired_acceleration(theta, w_err, wn, g.tvc_damping,
+                                                           unstable)
+                effectiveness = thrust * self._arm[i] / self._iyy[i]
+                tvc = (alpha_z / effectiveness, alpha_y / effectiveness)
                 a_roll = desired_acceleration(theta, w_err, g.racs_natural_frequency_rad_s,
                                               g.racs_damping)[0]
-                roll[0] = np.clip(veh.Ixx[i] * a_roll, -g.racs_max_torque_N_m,
-                                  g.racs_max_torque_N_m)
+                roll = _clip(self._ixx[i] * a_roll, g.racs_max_torque_N_m)
             elif t >= 0.0:
-                if t < veh.t_s[-1]:
+                if t < self._t_end:
                     i = veh.index(t)
-                    ixx, iyy = veh.Ixx[i], veh.Iyy[i]
+                    ixx, iyy = self._ixx[i], self._iyy[i]
                 else:
-                    ixx, iyy = self._ixx_top, self._iyy_top
-                alpha = desired_acceleration(theta, w_err, g.racs_natural_frequency_rad_s,
-                                             g.racs_damping, max_rate=self._racs_max_rate_rad_s)
-                if cmd[msg.GUIDANCE_COMMAND.index("throttle")] > 0.5:
+                    ixx, iyy = float(self._ixx_top), float(self._iyy_top)
+                a0, a1, a2 = desired_acceleration(theta, w_err, g.racs_natural_frequency_rad_s,
+                                                  g.racs_damping,
+                                                  max_rate=self._racs_max_rate_rad_s)
+                if cmd[self._throttle] > 0.5:
                     # the upper stage burns: integral action removes the steady pointing error
                     # that the thrust line's misalignment and offset torque would leave
-                    integral = integral + theta * self._period
+                    i0, i1, i2 = context.get_discrete_state(self._integral).get_value().tolist()
+                    dt = self._period
+                    integral = (i0 + theta[0] * dt, i1 + theta[1] * dt, i2 + theta[2] * dt)
                     wn = g.racs_natural_frequency_rad_s
-                    alpha = alpha - 0.3 * wn**3 * integral
+                    ki = 0.3 * wn**3
+                    a0 = a0 - ki * integral[0]
+                    a1 = a1 - ki * integral[1]
+                    a2 = a2 - ki * integral[2]
                 else:
-                    integral = np.zeros(3)
-                racs = np.clip(np.array([ixx, iyy, iyy]) * alpha, -g.racs_max_torque_N_m,
-                               g.racs_max_torque_N_m)
-        state.get_mutable_vector(self._integral).SetFromVector(integral)
-        state.get_mutable_vector(self._tvc).SetFromVector(tvc)
-        state.get_mutable_vector(self._roll).SetFromVector(roll)
-        state.get_mutable_vector(self._racs).SetFromVector(racs)
+                    integral = (0.0, 0.0, 0.0)
+                limit = g.racs_max_torque_N_m
+                racs = (_clip(ixx * a0, limit), _clip(iyy * a1, limit), _clip(iyy * a2, limit))
+        if integral is not None:
+            state.set_value(self._integral, integral)
+        state.set_value(self._tvc, tvc)
+        state.set_value(self._roll, (roll,))
+        state.set_value(self._racs, racs)

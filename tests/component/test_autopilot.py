@@ -18,6 +18,7 @@ from lvnav.control.vehicle_model import NominalVehicle
 from lvnav.earth import OMEGA_E_RAD_S
 from lvnav.frames import (
     geodetic_from_xyz,
+    quat_conjugate,
     quat_from_axis_angle,
     quat_from_rotation_vector,
     quat_multiply,
@@ -248,3 +249,115 @@ def test_invalid_navigation_commands_nothing(setup):
     outs = _outputs(setup, 30.0, q, _above_pad(frame, 200e3), np.zeros(3), valid=False)
     for out in outs:
         np.testing.assert_array_equal(out, 0.0)
+
+
+# -- the float update against the numpy update it replaced -----------------------------------
+
+
+def _attitude_error_numpy(q_LB_cmd, q_LB):
+    q = quat_multiply(quat_conjugate(q_LB_cmd), q_LB)
+    if q[0] < 0.0:
+        q = -q
+    s = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if s < 1e-12:
+        return 2.0 * q[1:4]
+    return (2.0 * math.atan2(s, q[0]) / s) * q[1:4]
+
+
+def _desired_acceleration_numpy(theta, w_err, wn, zeta, stiffness_extra=0.0,
+                                max_rate=math.inf):
+    kd = 2.0 * zeta * wn
+    w_des = -((wn * wn + stiffness_extra) / kd) * theta
+    if max_rate < math.inf:
+        n = np.linalg.norm(w_des)
+        if n > max_rate:
+            w_des *= max_rate / n
+    return -kd * (w_err - w_des)
+
+
+def _update_numpy(ap, t, nav, cmd, integral):
+    """The numpy form of ``Autopilot._update`` (before the float rewrite), on the autopilot's
+    own schedules: (tvc, roll, racs, integral)."""
+    tvc, roll, racs = np.zeros(2), np.zeros(1), np.zeros(3)
+    integral = integral.copy()
+    if nav.valid:
+        theta = _attitude_error_numpy(cmd[0:4], nav.q_LB)
+        w_err = nav.w_IB_B - cmd[4:7]
+        g, veh = ap._g, ap._veh
+        thrust = veh.thrust_at(t) if t >= 0.0 else 0.0
+        if thrust > 0.1 * veh.peak_thrust(t) and t < veh.t_s[-1]:
+            i = veh.index(t)
+            k = int(veh.stage[i])
+            wn = g.tvc_natural_frequency_rad_s[min(k, len(g.tvc_natural_frequency_rad_s)) - 1]
+            p_I = ap._p_IL + ap._R_IL @ nav.p_L
+            v_I = ap._R_IL @ nav.v_L
+            _, _, h = geodetic_from_xyz(float(p_I[0]), float(p_I[1]), float(p_I[2]))
+            if h > veh.aero.ceiling_m:
+                qbar, mach = 0.0, 0.0
+            else:
+                v_rel = v_I - OMEGA_E_RAD_S * np.array([-p_I[1], p_I[0], 0.0])
+                _, _, rho, a = ap._atm.at(h)
+                speed = float(np.linalg.norm(v_rel))
+                qbar, mach = 0.5 * rho * speed * speed, speed / a
+            unstable = max(qbar * veh.aero_instability(t, mach), 0.0) if qbar > 0 else 0.0
+            alpha = _desired_acceleration_numpy(theta, w_err, wn, g.tvc_damping, unstable)
+            effectiveness = thrust * veh.arm_m[i] / veh.Iyy[i]
+            tvc[0] = alpha[2] / effectiveness
+            tvc[1] = alpha[1] / effectiveness
+            a_roll = _desired_acceleration_numpy(theta, w_err, g.racs_natural_frequency_rad_s,
+                                                 g.racs_damping)[0]
+            roll[0] = np.clip(veh.Ixx[i] * a_roll, -g.racs_max_torque_N_m,
+                              g.racs_max_torque_N_m)
+        elif t >= 0.0:
+            if t < veh.t_s[-1]:
+                i = veh.index(t)
+                ixx, iyy = veh.Ixx[i], veh.Iyy[i]
+            else:
+                ixx, iyy = ap._ixx_top, ap._iyy_top
+            alpha = _desired_acceleration_numpy(theta, w_err, g.racs_natural_frequency_rad_s,
+                                                g.racs_damping, max_rate=ap._racs_max_rate_rad_s)
+            if cmd[msg.GUIDANCE_COMMAND.index("throttle")] > 0.5:
+                integral = integral + theta * ap._period
+                wn = g.racs_natural_frequency_rad_s
+                alpha = alpha - 0.3 * wn**3 * integral
+            else:
+                integral = np.zeros(3)
+            racs = np.clip(np.array([ixx, iyy, iyy]) * alpha, -g.racs_max_torque_N_m,
+                           g.racs_max_torque_N_m)
+    return tvc, roll, racs, integral
+
+
+def test_update_equals_the_numpy_update_bitwise(setup):
+    """4000 random samples over the whole flight (pad, every burn, the tail-offs and coasts,
+    the upper stage), in and above the atmosphere, with and without the upper stage's engine
+    and with invalid navigation: the outputs and the integral equal the numpy form's bits."""
+    autopilot, veh, frame, _ = setup
+    rng = np.random.default_rng(16)
+    ctx = autopilot.CreateDefaultContext()
+    branches = set()
+    for _ in range(4000):
+        t = float(rng.uniform(-2.0, veh.t_s[-1] + 300.0))
+        q_cmd = rng.normal(size=4)
+        q_cmd /= np.linalg.norm(q_cmd)
+        q = quat_multiply(q_cmd, quat_from_rotation_vector(rng.normal(size=3)
+                                                           * 10.0 ** rng.uniform(-6, 0)))
+        cmd = np.concatenate([q_cmd, rng.normal(size=3) * 0.01,
+                              [float(rng.random() < 0.5), 2.0]])
+        altitude = float(rng.choice([rng.uniform(0.0, 160e3), rng.uniform(0.0, 400e3)]))
+        p_I = _above_pad(frame, altitude) + rng.normal(size=3) * 1e4
+        v_I = rng.normal(size=3) * 2000.0
+        nav = msg.NavSolution.make(t, frame.p_L_from_I(p_I), frame.v_L_from_I(v_I), q,
+                                   rng.normal(size=3) * 0.02, valid=bool(rng.random() < 0.97))
+        integral = rng.normal(size=3) * 0.01
+        ctx.SetTime(t)
+        autopilot.GetInputPort("guidance_command").FixValue(ctx, cmd)
+        autopilot.GetInputPort("nav_solution").FixValue(ctx, nav)
+        ctx.get_mutable_discrete_state(3).SetFromVector(integral)
+        new = autopilot.EvalUniquePeriodicDiscreteUpdate(ctx)
+        ref = _update_numpy(autopilot, t, nav, cmd, integral)
+        for group, expected in enumerate(ref):
+            got = new.get_vector(group).get_value()
+            np.testing.assert_array_equal(got.view(np.uint64), expected.view(np.uint64))
+        branches.add((nav.valid, bool(ref[0].any()), bool(ref[2].any()),
+                      bool((ref[3] != integral).any())))
+    assert len(branches) >= 4  # nozzle, RACS with and without the integral, nothing
