@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from lvnav import messages as msg
@@ -31,11 +30,19 @@ def servo_step(delta: float, command: float, dt: float, time_constant_s: float,
     Returns:
         (new deflection, True if a limit was active in this sample).
     """
-    target = delta + (command - delta) * (1.0 - math.exp(-dt / time_constant_s))
+    return _servo(delta, command, 1.0 - math.exp(-dt / time_constant_s), max_rate * dt,
+                  max_deflection)
+
+
+def _servo(delta: float, command: float, gain: float, max_step: float,
+           max_deflection: float) -> tuple[float, bool]:
+    """``servo_step`` with its per-sample constants ``1 - exp(-dt / tau)`` and
+    ``max_rate * dt`` given (the actuator computes them once)."""
+    target = delta + (command - delta) * gain
     step = target - delta
     limited = False
-    if abs(step) > max_rate * dt:
-        step = math.copysign(max_rate * dt, step)
+    if abs(step) > max_step:
+        step = math.copysign(max_step, step)
         limited = True
     new = delta + step
     if abs(new) >= max_deflection:
@@ -77,6 +84,10 @@ class TvcActuator(LeafSystem):
         self._limits = sorted(limits, key=lambda a: a.start_s)
         self._dt = period_s
         self._tau = time_constant_s
+        self._gain = 1.0 - math.exp(-period_s / time_constant_s)
+        # per stage: (max_rate dt, max_deflection, whether the limits are flagged)
+        self._servo = [(lim.max_rate_rad_s * period_s, lim.max_deflection_rad,
+                        lim.max_deflection_rad > 0.0) for lim in self._limits]
         self._cmd = self.DeclareVectorInputPort("tvc_command", msg.TVC_DEFLECTION.size)
         self._defl = self.DeclareDiscreteState(2)
         self._flags = self.DeclareDiscreteState(2)
@@ -95,17 +106,15 @@ class TvcActuator(LeafSystem):
     def _update(self, context, state):
         t = context.get_time()
         k = self._active(t)
-        delta = context.get_discrete_state(self._defl).get_value().copy()
-        if k != int(context.get_discrete_state(self._stage).get_value()[0]):
-            delta[:] = 0.0  # a new stage's nozzle, centred
-        lim = self._limits[k]
-        cmd = self._cmd.Eval(context)
-        flags = np.zeros(2)
-        for axis in range(2):
-            delta[axis], limited = servo_step(float(delta[axis]), float(cmd[axis]), self._dt,
-                                              self._tau, lim.max_deflection_rad,
-                                              lim.max_rate_rad_s)
-            flags[axis] = 1.0 if limited and lim.max_deflection_rad > 0.0 else 0.0
-        state.get_mutable_vector(self._defl).SetFromVector(delta)
-        state.get_mutable_vector(self._flags).SetFromVector(flags)
-        state.get_mutable_vector(self._stage).SetFromVector(np.array([float(k)]))
+        if k != context.get_discrete_state(self._stage).get_value()[0]:
+            d0 = d1 = 0.0  # a new stage's nozzle, centred
+            state.set_value(self._stage, (float(k),))
+        else:
+            d0, d1 = context.get_discrete_state(self._defl).get_value().tolist()
+        max_step, max_deflection, flagged = self._servo[k]
+        c0, c1 = self._cmd.Eval(context).tolist()
+        d0, limited0 = _servo(d0, c0, self._gain, max_step, max_deflection)
+        d1, limited1 = _servo(d1, c1, self._gain, max_step, max_deflection)
+        state.set_value(self._defl, (d0, d1))
+        state.set_value(self._flags, (1.0 if limited0 and flagged else 0.0,
+                                      1.0 if limited1 and flagged else 0.0))
