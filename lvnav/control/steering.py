@@ -20,16 +20,18 @@ so that the nominal burnout speed lies below what the target orbit needs, and th
 first burn, computed from the navigation solution at separation, supplies the difference. A
 stage with excess or missing impulse shows up as a faster or slower burnout, absorbed there.
 
-Plain numpy, batched over trial parameter sets so one Newton step costs one integration pass.
+One Newton step costs one prediction of the trial parameter sets (the nominal and four
+perturbed ones), in plain floats (:func:`predict`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from lvnav.earth import gravitation
+from lvnav.earth import _ZONAL, A_M, GM_M3_S2, J2, _legendre
 
 
 @dataclass(frozen=True)
@@ -81,9 +83,81 @@ def params_from_direction(u_I: np.ndarray, frame: SteeringFrame) -> np.ndarray:
     return np.array([uy / max(ux, 1e-3), 0.0, np.arcsin(np.clip(uz, -1.0, 1.0)), 0.0])
 
 
+def _thrust_vectors(params: np.ndarray, frame: SteeringFrame, times: np.ndarray,
+                    accelerations: np.ndarray) -> list[list[tuple[float, float, float]]]:
+    """``accelerations[i] * thrust_direction(params, frame, times[i])`` for every time at
+    once: per time, per parameter row, (x, y, z) in I as floats.
+
+    The same elementwise numpy arithmetic as :func:`thrust_direction` (which gives the same
+    bits at any array length), on a (times, rows) grid instead of one time per call.
+    """
+    tau = (times - frame.t_ref_s)[:, None]
+    theta = np.arctan(params[:, 0] + params[:, 1] * tau)
+    psi = params[:, 2] + params[:, 3] * tau
+    cp = np.cos(psi)
+    cpc, cps, sp = cp * np.cos(theta), cp * np.sin(theta), np.sin(psi)
+    a = np.asarray(accelerations, dtype=float)[:, None]
+    x, y, z = frame.x_I, frame.y_I, frame.z_I
+    ux = a * (cpc * x[0] + cps * y[0] + sp * z[0])
+    uy = a * (cpc * x[1] + cps * y[1] + sp * z[1])
+    uz = a * (cpc * x[2] + cps * y[2] + sp * z[2])
+    return [list(zip(*row, strict=True))
+            for row in zip(ux.tolist(), uy.tolist(), uz.tolist(), strict=True)]
+
+
+def _gravitation_kernel(n_zonal: int):
+    """``lvnav.earth.gravitation`` of one point as floats, ``(x, y, z) -> (gx, gy, gz)``.
+
+    The operations of the numpy form (on arrays) in its order, so the bits are the same: the
+    sums ``0.0 + ...`` of its series, ``(a/r)**2`` squared (numpy's power on arrays squares for
+    2), ``(a/r)**n`` by ``pow`` above. Not ``earth.gravitation_xyz``, which groups the
+    series differently (a few last bits).
+    """
+    if n_zonal == 2:  # the onboard model's usual field, written out
+
+        def gravity_j2(x, y, z):
+            r = math.sqrt(x * x + y * y + z * z)
+            u = z / r
+            ar = A_M / r
+            k = J2 * (ar * ar)
+            s_r = 0.0 + k * (3 * (1.5 * u * u - 0.5) + u * (3.0 * u))
+            s_z = 0.0 + k * (3.0 * u)
+            gm_r2 = GM_M3_S2 / (r * r)
+            radial = gm_r2 * (s_r - 1.0) / r
+            return x * radial, y * radial, z * radial - gm_r2 * s_z
+
+        return gravity_j2
+    terms = [(n, _ZONAL[n]) for n in range(2, n_zonal + 1)]
+
+    def gravity(x, y, z):
+        r = math.sqrt(x * x + y * y + z * z)
+        u = z / r
+        s_r = 0.0
+        s_z = 0.0
+        for n, jn in terms:
+            pn, dpn = _legendre(n, u)
+            ar = A_M / r
+            k = jn * (ar * ar if n == 2 else ar**n)
+            s_r = s_r + k * ((n + 1) * pn + u * dpn)
+            s_z = s_z + k * dpn
+        gm_r2 = GM_M3_S2 / (r * r)
+        radial = gm_r2 * (s_r - 1.0) / r
+        return x * radial, y * radial, z * radial - gm_r2 * s_z
+
+    return gravity
+
+
 def predict(p_I, v_I, t0_s: float, tf_s: float, params: np.ndarray, frame: SteeringFrame,
             thrust_acceleration, n_zonal: int = 2, step_s: float = 2.0):
     """Integrate the powered flight from (p_I, v_I) at t0 to tf under each parameter row.
+
+    Classical RK4 on a fixed step (at most ``step_s``, the span split evenly), gravity of the
+    onboard zonal model (``n_zonal``) plus the nominal thrust acceleration along the steering
+    law. The thrust vectors of all stage times are computed first, in one numpy pass (they do
+    not depend on the state); the integration then runs in plain floats, one trajectory after
+    the other: the per-step numpy calls on five 3-vectors cost far more than the arithmetic.
+    The operations and their order are those of the batched numpy integration it replaced,
+    so the results are the same to the bit.
 
     Args:
         thrust_acceleration: vectorised ``f(t_array) -> (F/m)`` nominal thrust acceleration, m/s^2.
@@ -91,36 +165,55 @@ def predict(p_I, v_I, t0_s: float, tf_s: float, params: np.ndarray, frame: Steer
     Returns:
         (p_f, v_f), each (n, 3), in I.
     """
-    params = np.atleast_2d(params)
+    params = np.atleast_2d(np.asarray(params, dtype=float))
     n = params.shape[0]
-    p = np.tile(np.asarray(p_I, float), (n, 1))
-    v = np.tile(np.asarray(v_I, float), (n, 1))
     span = tf_s - t0_s
     if span <= 0.0:
-        return p, v
+        return (np.tile(np.asarray(p_I, float), (n, 1)),
+                np.tile(np.asarray(v_I, float), (n, 1)))
     steps = max(1, int(np.ceil(span / step_s)))
     h = span / steps
     times = t0_s + h * np.arange(steps + 1)
-    mids = times[:-1] + 0.5 * h
-    a_nodes = thrust_acceleration(times)
-    a_mids = thrust_acceleration(mids)
-
-    def accel(pp, t, a_t):
-        return gravitation(pp, n_zonal) + a_t * thrust_direction(params, frame, t)
-
-    for k in range(steps):
-        t = times[k]
-        k1v = accel(p, t, a_nodes[k])
-        k1p = v
-        k2v = accel(p + 0.5 * h * k1p, t + 0.5 * h, a_mids[k])
-        k2p = v + 0.5 * h * k1v
-        k3v = accel(p + 0.5 * h * k2p, t + 0.5 * h, a_mids[k])
-        k3p = v + 0.5 * h * k2v
-        k4v = accel(p + h * k3p, t + h, a_nodes[k + 1])
-        k4p = v + h * k3v
-        p = p + (h / 6.0) * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
-        v = v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-    return p, v
+    starts = times[:-1]
+    mids = starts + 0.5 * h
+    # thrust vectors at each step's start (k1), middle (k2, k3) and end (k4); the end's time
+    # is t + h as the step computes it, with the acceleration of the next node
+    a_nodes = np.asarray(thrust_acceleration(times), dtype=float)
+    f1 = _thrust_vectors(params, frame, starts, a_nodes[:-1])
+    f2 = _thrust_vectors(params, frame, mids, thrust_acceleration(mids))
+    f4 = _thrust_vectors(params, frame, starts + h, a_nodes[1:])
+    gravity = _gravitation_kernel(n_zonal)
+    half, sixth = 0.5 * h, h / 6.0
+    p0 = tuple(float(c) for c in np.asarray(p_I, float))
+    v0 = tuple(float(c) for c in np.asarray(v_I, float))
+    p_out, v_out = [], []
+    for j in range(n):
+        px, py, pz = p0
+        vx, vy, vz = v0
+        for k in range(steps):
+            a = f1[k][j]
+            g = gravity(px, py, pz)
+            k1vx, k1vy, k1vz = g[0] + a[0], g[1] + a[1], g[2] + a[2]
+            a = f2[k][j]
+            g = gravity(px + half * vx, py + half * vy, pz + half * vz)
+            k2vx, k2vy, k2vz = g[0] + a[0], g[1] + a[1], g[2] + a[2]
+            k2px, k2py, k2pz = vx + half * k1vx, vy + half * k1vy, vz + half * k1vz
+            g = gravity(px + half * k2px, py + half * k2py, pz + half * k2pz)
+            k3vx, k3vy, k3vz = g[0] + a[0], g[1] + a[1], g[2] + a[2]
+            k3px, k3py, k3pz = vx + half * k2vx, vy + half * k2vy, vz + half * k2vz
+            a = f4[k][j]
+            g = gravity(px + h * k3px, py + h * k3py, pz + h * k3pz)
+            k4vx, k4vy, k4vz = g[0] + a[0], g[1] + a[1], g[2] + a[2]
+            k4px, k4py, k4pz = vx + h * k3vx, vy + h * k3vy, vz + h * k3vz
+            px = px + sixth * (vx + 2.0 * k2px + 2.0 * k3px + k4px)
+            py = py + sixth * (vy + 2.0 * k2py + 2.0 * k3py + k4py)
+            pz = pz + sixth * (vz + 2.0 * k2pz + 2.0 * k3pz + k4pz)
+            vx = vx + sixth * (k1vx + 2.0 * k2vx + 2.0 * k3vx + k4vx)
+            vy = vy + sixth * (k1vy + 2.0 * k2vy + 2.0 * k3vy + k4vy)
+            vz = vz + sixth * (k1vz + 2.0 * k2vz + 2.0 * k3vz + k4vz)
+        p_out.append((px, py, pz))
+        v_out.append((vx, vy, vz))
+    return np.array(p_out), np.array(v_out)
 
 
 _SCALE = np.array([1000.0, 1e-3, 1000.0, 1.0])  # m, rad, m, m/s

@@ -148,6 +148,70 @@ def test_prediction_with_no_time_left_returns_the_state():
     np.testing.assert_array_equal(v, np.tile(V_LEO, (3, 1)))
 
 
+def _predict_numpy(p_I, v_I, t0_s, tf_s, params, frame, thrust_acceleration, n_zonal=2,
+                   step_s=2.0):
+    """The batched numpy form of ``predict`` that the float integration replaced (reference)."""
+    params = np.atleast_2d(params)
+    n = params.shape[0]
+    p = np.tile(np.asarray(p_I, float), (n, 1))
+    v = np.tile(np.asarray(v_I, float), (n, 1))
+    span = tf_s - t0_s
+    if span <= 0.0:
+        return p, v
+    steps = max(1, int(np.ceil(span / step_s)))
+    h = span / steps
+    times = t0_s + h * np.arange(steps + 1)
+    mids = times[:-1] + 0.5 * h
+    a_nodes = thrust_acceleration(times)
+    a_mids = thrust_acceleration(mids)
+
+    def accel(pp, t, a_t):
+        return gravitation(pp, n_zonal) + a_t * thrust_direction(params, frame, t)
+
+    for k in range(steps):
+        t = times[k]
+        k1v = accel(p, t, a_nodes[k])
+        k1p = v
+        k2v = accel(p + 0.5 * h * k1p, t + 0.5 * h, a_mids[k])
+        k2p = v + 0.5 * h * k1v
+        k3v = accel(p + 0.5 * h * k2p, t + 0.5 * h, a_mids[k])
+        k3p = v + 0.5 * h * k2v
+        k4v = accel(p + h * k3p, t + h, a_nodes[k + 1])
+        k4p = v + h * k3v
+        p = p + (h / 6.0) * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
+        v = v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return p, v
+
+
+def test_prediction_equals_the_batched_numpy_integration_bitwise():
+    """120 random problems (50 to 400 km up, any direction and speed, spans from 0.1 to 250 s,
+    5 parameter rows, a rocket's rising acceleration, every onboard zonal degree): the float
+    integration gives the batched numpy form's bits."""
+    rng = np.random.default_rng(16)
+    degrees = set()
+    for _ in range(120):
+        d = rng.normal(size=3)
+        p = (A_M + rng.uniform(50e3, 400e3)) * d / np.linalg.norm(d)
+        v = rng.normal(size=3) * 3000.0
+        fr = SteeringFrame.at(p, rng.normal(size=3), rng.uniform(0.0, 100.0))
+        params = rng.normal(size=(5, 4)) * [0.5, 0.01, 0.1, 0.001]
+        t0 = rng.uniform(0.0, 200.0)
+        tf = t0 + rng.uniform(0.1, 250.0)
+        F, m0, mdot = rng.uniform(1e4, 1e6), rng.uniform(2e4, 1e5), rng.uniform(10.0, 300.0)
+
+        def acc(t, t0=t0, F=F, m0=m0, mdot=mdot):
+            return F / (m0 - mdot * np.clip(np.asarray(t) - t0, 0.0, 0.9 * m0 / mdot))
+
+        nz = int(rng.choice([0, 2, 3, 4]))
+        degrees.add(nz)
+        p_new, v_new = predict(p, v, t0, tf, params, fr, acc, n_zonal=nz)
+        p_ref, v_ref = _predict_numpy(p, v, t0, tf, params, fr, acc, n_zonal=nz)
+        assert p_new.shape == v_new.shape == (5, 3)
+        np.testing.assert_array_equal(p_new.view(np.uint64), p_ref.view(np.uint64))
+        np.testing.assert_array_equal(v_new.view(np.uint64), v_ref.view(np.uint64))
+    assert degrees == {0, 2, 3, 4}
+
+
 # -- residuals and the solve -----------------------------------------------------------------
 
 
