@@ -12,7 +12,8 @@ fixed inputs:
 - TVC: a sample that moves both nozzle axes;
 - guidance: one terminal-steering cycle early in the second stage's burn (the Newton step: a
   prediction of five trajectories to the third stage's burnout), a cycle between two solves,
-  the Newton step alone and the prediction alone.
+  the Newton step alone, the prediction alone, and a chord step (the Newton step on a reused
+  Jacobian, ``guidance.jacobian_refresh_cycles`` > 1: one prediction).
 
 Reports medians over R repeats of N calls (the machine is noisy: quote medians and ratios).
 """
@@ -119,6 +120,8 @@ def _guidance_calls(scenario, vehicle, frame):
     params = params_from_direction(v_I / np.linalg.norm(v_I), steer)
     params, norm = solve(p_I, v_I, t, tf, params, steer, targets.terminal, accel)
     trial = np.vstack([params, params + np.diag([1e-4, 1e-6, 1e-5, 1e-7])])
+    step = newton_step(p_I, v_I, t, tf, params, steer, targets.terminal, accel)
+    jacobian = step[2] if len(step) > 2 else None  # a tree before the chord step: none
     ctx = guidance.CreateDefaultContext()
     ctx.SetTime(t)
     nav = msg.NavSolution.make(t, p_L, v_L, Q_CMD, np.zeros(3), source="bench")
@@ -131,13 +134,17 @@ def _guidance_calls(scenario, vehicle, frame):
     # a cycle between two solves (guidance runs at 10 Hz, the Newton step once a second)
     minor = ctx.Clone()
     minor.get_mutable_abstract_state(0).set_value(replace(mem, last_solve_s=t - 0.1))
-    return {
+    calls = {
         "guidance_cycle": lambda: guidance._update(ctx, scratch.get_mutable_state()),
         "guidance_minor_cycle": lambda: guidance._update(minor, scratch.get_mutable_state()),
         "newton_step": lambda: newton_step(p_I, v_I, t, tf, params, steer, targets.terminal,
                                            accel),
         "predict_5": lambda: predict(p_I, v_I, t, tf, trial, steer, accel),
-    }, tf - t
+    }
+    if jacobian is not None:
+        calls["chord_step"] = lambda: newton_step(p_I, v_I, t, tf, params, steer,
+                                                  targets.terminal, accel, jacobian=jacobian)
+    return calls, tf - t
 
 
 def main() -> int:

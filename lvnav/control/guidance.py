@@ -102,6 +102,10 @@ class GuidanceConfig:
     tracking_velocity_gain_per_s: float = 0.1
     onboard_gravity_zonal_degree: int = 2  # the onboard model's gravity (2: J2)
     max_command_rate_deg_s: float = 5.0  # the commanded attitude turns no faster
+    # the terminal steering's Jacobian: 1 computes it by finite differences at every major
+    # cycle (five predictions); N > 1 reuses it for the N - 1 cycles after (chord steps of
+    # one prediction each) and computes it afresh every N-th cycle
+    jacobian_refresh_cycles: int = 1
 
 
 @dataclass(frozen=True)
@@ -135,6 +139,8 @@ class _Memory:
     burning_seen: bool = False
     plan: InjectionPlan | None = None
     residual: float = math.inf
+    jacobian: np.ndarray | None = None  # the terminal steering's last Jacobian ...
+    jacobian_age: int = 0  # ... and the major cycles it has been reused since
 
     def __deepcopy__(self, memo):  # immutable: Drake's state copies may share it
         return self
@@ -187,6 +193,10 @@ class Guidance(LeafSystem):
             max_slew_rate_rad_s: the RACS slew rate, for the turn before burn 1.
         """
         super().__init__()
+        if int(config.jacobian_refresh_cycles) != config.jacobian_refresh_cycles or \
+                config.jacobian_refresh_cycles < 1:
+            raise ValueError("guidance.jacobian_refresh_cycles must be a whole number >= 1, "
+                             f"got {config.jacobian_refresh_cycles!r}")
         self._config = config
         self._targets = targets
         self._n_zonal = config.onboard_gravity_zonal_degree
@@ -317,13 +327,20 @@ class Guidance(LeafSystem):
             params = mem.params
             if mem.phase == Phase.STEERING and t - mem.last_solve_s >= c.major_cycle_s - 1e-9:
                 if tf - t > c.freeze_before_burnout_s:
+                    jacobian, age = None, 0
                     if not np.isfinite(mem.residual):
                         params, norm = solve(p_I, v_I, t, tf, params, mem.frame, target,
                                              self._thrust_acceleration)
                     else:
-                        params, norm = newton_step(p_I, v_I, t, tf, params, mem.frame,
-                                                   target, self._thrust_acceleration)
-                    mem = replace(mem, params=params, last_solve_s=t, residual=norm)
+                        reuse = (mem.jacobian is not None
+                                 and mem.jacobian_age + 1 < c.jacobian_refresh_cycles)
+                        params, norm, jacobian = newton_step(
+                            p_I, v_I, t, tf, params, mem.frame, target,
+                            self._thrust_acceleration,
+                            jacobian=mem.jacobian if reuse else None)
+                        age = mem.jacobian_age + 1 if reuse else 0
+                    mem = replace(mem, params=params, last_solve_s=t, residual=norm,
+                                  jacobian=jacobian, jacobian_age=age)
                 else:
                     mem = replace(mem, phase=Phase.TERMINAL_HOLD)
             u = thrust_direction(params, mem.frame, t)[0]

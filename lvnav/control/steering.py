@@ -230,27 +230,37 @@ def terminal_residuals(p_f: np.ndarray, v_f: np.ndarray, target: TerminalTarget)
     return res / _SCALE
 
 
-def newton_step(p_I, v_I, t0_s, tf_s, params, frame, target, thrust_acceleration,
-                max_step=(0.5, 0.02, 0.05, 0.002)) -> tuple[np.ndarray, float]:
-    """One damped Newton correction of (A, B, C, D) with a finite-difference Jacobian.
+_FD_STEP = np.array([1e-4, 1e-6, 1e-5, 1e-7])  # forward-difference steps of (A, B, C, D)
 
-    Returns the corrected parameters and the norm of the scaled residual before the step.
+
+def newton_step(p_I, v_I, t0_s, tf_s, params, frame, target, thrust_acceleration,
+                max_step=(0.5, 0.02, 0.05, 0.002),
+                jacobian: np.ndarray | None = None) -> tuple[np.ndarray, float, np.ndarray]:
+    """One damped Newton correction of (A, B, C, D).
+
+    With ``jacobian`` None the Jacobian of the scaled residuals is a forward difference at
+    ``params`` (the nominal and four perturbed predictions). With a Jacobian given (one an
+    earlier step returned) only the nominal trajectory is predicted and that Jacobian is used:
+    a chord step, one prediction in place of five.
+
+    Returns the corrected parameters, the norm of the scaled residual before the step and the
+    Jacobian used.
     """
-    d = np.array([1e-4, 1e-6, 1e-5, 1e-7])
-    trial = np.vstack([params, params + np.diag(d)])
+    d = _FD_STEP
+    trial = np.vstack([params, params + np.diag(d)]) if jacobian is None else params
     p_f, v_f = predict(p_I, v_I, t0_s, tf_s, trial, frame, thrust_acceleration)
     res = terminal_residuals(p_f, v_f, target)
     r0 = res[0]
-    J = (res[1:] - r0).T / d
+    J = (res[1:] - r0).T / d if jacobian is None else jacobian
     try:
         delta = np.linalg.lstsq(J, -r0, rcond=1e-10)[0]
     except np.linalg.LinAlgError:
-        return params, float(np.linalg.norm(r0))
+        return params, float(np.linalg.norm(r0)), J
     limit = np.asarray(max_step)
     scale = np.max(np.abs(delta) / limit)
     if scale > 1.0:
         delta = delta / scale
-    return params + delta, float(np.linalg.norm(r0))
+    return params + delta, float(np.linalg.norm(r0)), J
 
 
 def solve(p_I, v_I, t0_s, tf_s, params, frame, target, thrust_acceleration,
@@ -258,8 +268,8 @@ def solve(p_I, v_I, t0_s, tf_s, params, frame, target, thrust_acceleration,
     """Newton iterations until the scaled residual is below ``tolerance`` (1 m, 1 urad ...)."""
     norm = np.inf
     for _ in range(iterations):
-        params, norm = newton_step(p_I, v_I, t0_s, tf_s, params, frame, target,
-                                   thrust_acceleration)
+        params, norm, _ = newton_step(p_I, v_I, t0_s, tf_s, params, frame, target,
+                                      thrust_acceleration)
         if norm < tolerance:
             break
     return params, norm

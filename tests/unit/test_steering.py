@@ -11,6 +11,7 @@ from lvnav.analysis.orbit import flight_path_angle, state_from_elements
 from lvnav.control.steering import (
     SteeringFrame,
     TerminalTarget,
+    newton_step,
     params_from_direction,
     predict,
     solve,
@@ -276,3 +277,32 @@ def test_solve_converges_and_the_burnout_meets_the_target(tilt_deg):
         assert abs(vv @ n) < 1e-2 * tol
     if tilt_deg:
         assert abs(params[2]) > 1e-4  # the plane change is steered out of plane
+
+
+def test_chord_steps_on_a_reused_jacobian_converge_with_one_prediction_each():
+    """guidance.jacobian_refresh_cycles > 1: once Newton steps from 'pitched 30 deg up' are
+    within a unit of scaled residual, chord steps on the last Jacobian converge (below 1e-6 in
+    ten, each a factor 3 smaller down to the rounding floor). Each chord step's residual is
+    that of the nominal trajectory alone: the full step's at the same parameters to rounding
+    (numpy's product of one row with the plane normal rounds unlike five rows'); it returns
+    the Jacobian it was given."""
+    p, v, target = _synthetic(math.radians(0.2))
+    fr = SteeringFrame.at(p, target.plane_normal_I, 0.0)
+    acc = _constant(20.0)
+    params = params_from_direction(math.cos(0.5) * fr.x_I + math.sin(0.5) * fr.y_I, fr)
+    for _ in range(12):
+        params, norm, J = newton_step(p, v, 0.0, 120.0, params, fr, target, acc)
+        if norm < 1.0:
+            break
+    assert norm < 1.0 and J.shape == (4, 4)
+    norms = []
+    for _ in range(10):
+        _, full_norm, _ = newton_step(p, v, 0.0, 120.0, params, fr, target, acc)
+        params, norm, J_used = newton_step(p, v, 0.0, 120.0, params, fr, target, acc,
+                                           jacobian=J)
+        assert J_used is J
+        assert norm == pytest.approx(full_norm, rel=1e-12, abs=1e-14)
+        norms.append(norm)
+    assert norms[-1] < 1e-6
+    # linear convergence down to the rounding floor (~1e-12)
+    assert all(b < a / 3.0 for a, b in zip(norms[:-1], norms[1:], strict=True) if a > 1e-9)
