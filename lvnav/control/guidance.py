@@ -28,22 +28,19 @@ from lvnav import messages as msg
 from lvnav.control.steering import (
     SteeringFrame,
     TerminalTarget,
+    gravitation_kernel,
     newton_step,
     params_from_direction,
     solve,
-    thrust_direction,
+    thrust_direction_xyz,
 )
 from lvnav.control.upper_stage import InjectionPlan, UpperStage, plan_injection
 from lvnav.control.vehicle_model import NominalVehicle
-from lvnav.earth import gravitation
 from lvnav.frames import (
     LaunchFrame,
-    quat_conjugate,
-    quat_from_rotation_vector,
-    quat_multiply,
+    quat_multiply_xyz,
     quat_normalize,
     quat_to_rotmat,
-    rotation_vector_from_quat,
     rotmat_to_quat,
 )
 
@@ -146,6 +143,86 @@ class _Memory:
         return self
 
 
+def _quat_from_axes(x, y, z) -> tuple[float, float, float, float]:
+    """``frames.rotmat_to_quat`` of the matrix with columns x, y, z (3 floats each), on floats:
+    Shepperd's pivot on the largest of the trace and the diagonal, q0 >= 0, unit norm."""
+    trace = x[0] + y[1] + z[2]
+    pivots = (trace, x[0], y[1], z[2])
+    k = max(range(4), key=pivots.__getitem__)  # the first largest, as numpy's argmax
+    if k == 0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = (0.25 * s, (y[2] - z[1]) / s, (z[0] - x[2]) / s, (x[1] - y[0]) / s)
+    elif k == 1:
+        s = 2.0 * math.sqrt(1.0 + 2.0 * x[0] - trace)
+        q = ((y[2] - z[1]) / s, 0.25 * s, (y[0] + x[1]) / s, (z[0] + x[2]) / s)
+    elif k == 2:
+        s = 2.0 * math.sqrt(1.0 + 2.0 * y[1] - trace)
+        q = ((z[0] - x[2]) / s, (y[0] + x[1]) / s, 0.25 * s, (z[1] + y[2]) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + 2.0 * z[2] - trace)
+        q = ((x[1] - y[0]) / s, (z[0] + x[2]) / s, (z[1] + y[2]) / s, 0.25 * s)
+    q0, q1, q2, q3 = q
+    if q0 < 0.0:
+        q0, q1, q2, q3 = -q0, -q1, -q2, -q3
+    n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    return q0 / n, q1 / n, q2 / n, q3 / n
+
+
+def attitude_along(x_L, q_prev) -> tuple[float, float, float, float]:
+    """q_LB with body X along the unit vector ``x_L`` (in L) and body Z as close as possible
+    to that of ``q_prev`` (any norm): no roll manoeuvre. On floats (3 and 4 of them), in the
+    order of the numpy form (``quat_to_rotmat``, ``np.cross``, ``rotmat_to_quat``)."""
+    x0, x1, x2 = x_L
+    a, b, c, d = q_prev
+    n = math.sqrt(a * a + b * b + c * c + d * d)
+    q0, q1, q2, q3 = a / n, b / n, c / n, d / n
+    r0 = 2.0 * (q1 * q3 + q0 * q2)  # the previous body Z in L
+    r1 = 2.0 * (q2 * q3 - q0 * q1)
+    r2 = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+    dot = r0 * x0 + r1 * x1 + r2 * x2
+    z0, z1, z2 = r0 - dot * x0, r1 - dot * x1, r2 - dot * x2
+    if math.sqrt(z0 * z0 + z1 * z1 + z2 * z2) < 1e-6:
+        z0, z1, z2 = 0.0 - x2 * x0, 0.0 - x2 * x1, 1.0 - x2 * x2
+    n = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+    z0, z1, z2 = z0 / n, z1 / n, z2 / n
+    y = (z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0)
+    return _quat_from_axes((x0, x1, x2), y, (z0, z1, z2))
+
+
+def shape_command(q_cmd, q_old, max_turn_rad: float, period_s: float):
+    """The commanded attitude turned at most ``max_turn_rad`` from the previous command, and
+    the rate of the turn: ``(q_cmd, w)``, 4 and 3 floats.
+
+    ``q_cmd`` is first taken on ``q_old``'s side (q and -q are the same attitude); the turn is
+    the rotation vector of ``conj(q_old) (x) q_cmd`` (angle in [0, pi]), scaled down to the
+    limit and applied to ``q_old`` when larger; ``w = turn / period``. On floats, in the order
+    of the numpy form (``rotation_vector_from_quat``, ``quat_from_rotation_vector``).
+    """
+    c0, c1, c2, c3 = q_cmd
+    o0, o1, o2, o3 = q_old
+    if c0 * o0 + c1 * o1 + c2 * o2 + c3 * o3 < 0.0:
+        c0, c1, c2, c3 = -c0, -c1, -c2, -c3
+    e0, e1, e2, e3 = quat_multiply_xyz((o0, -o1, -o2, -o3), (c0, c1, c2, c3))
+    if e0 < 0.0:
+        e0, e1, e2, e3 = -e0, -e1, -e2, -e3
+    s = math.sqrt(e1 * e1 + e2 * e2 + e3 * e3)
+    f = 2.0 / e0 if s < 1e-8 else 2.0 * math.atan2(s, e0) / s
+    t0, t1, t2 = f * e1, f * e2, f * e3
+    angle = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    if angle > max_turn_rad:
+        f = max_turn_rad / angle
+        t0, t1, t2 = t0 * f, t1 * f, t2 * f
+        a2 = t0 * t0 + t1 * t1 + t2 * t2
+        a = math.sqrt(a2)
+        if a < 1e-4:
+            k = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0
+        else:
+            k = math.sin(0.5 * a) / a
+        c0, c1, c2, c3 = quat_multiply_xyz((o0, o1, o2, o3),
+                                           (math.cos(0.5 * a), k * t0, k * t1, k * t2))
+    return (c0, c1, c2, c3), (t0 / period_s, t1 / period_s, t2 / period_s)
+
+
 class Guidance(LeafSystem):
     """Guidance of the whole flight; commands attitude and the upper stage's engine.
 
@@ -173,6 +250,11 @@ class Guidance(LeafSystem):
     Assumptions: the onboard sequencer knows the nominal staging times; the 3rd stage's burnout
     is detected when the navigated non-gravitational acceleration falls below 0.5 m/s^2 after
     the stage has burnt; the plan is solved within one guidance cycle.
+
+    Cost: the per-cycle arithmetic (burnout detection, attitude along the thrust direction,
+    command shaping) runs on floats (DESIGN section 11), in the order of the numpy forms it
+    replaced; the terminal steering's Newton step predicts five trajectories once per major
+    cycle (one between refreshes with ``jacobian_refresh_cycles`` > 1).
     """
 
     def __init__(self, config: GuidanceConfig, targets: GuidanceTargets,
@@ -200,6 +282,7 @@ class Guidance(LeafSystem):
         self._config = config
         self._targets = targets
         self._n_zonal = config.onboard_gravity_zonal_degree
+        self._gravity = gravitation_kernel(self._n_zonal, array_power=False)  # of one point
         self._max_command_rate_rad_s = math.radians(config.max_command_rate_deg_s)
         self._ignition_delay_s = upper_stage_ignition_delay_s
         self._max_slew_rate_rad_s = max_slew_rate_rad_s
@@ -237,18 +320,11 @@ class Guidance(LeafSystem):
         i = np.clip((times / 0.1).astype(int), 0, len(veh.t_s) - 1)
         return veh.thrust_N[i] / veh.mass_kg[i]
 
-    def _attitude_along(self, u_I: np.ndarray, q_prev: np.ndarray) -> np.ndarray:
-        """q_LB with body X along u_I and body Z as close as possible to the previous command's
-        (no roll manoeuvre)."""
-        R_LI = self._R_IL.T
-        x = R_LI @ u_I
-        z_ref = quat_to_rotmat(quat_normalize(q_prev))[:, 2]
-        z = z_ref - (z_ref @ x) * x
-        if np.linalg.norm(z) < 1e-6:
-            z = np.array([0.0, 0.0, 1.0]) - x[2] * x
-        z /= np.linalg.norm(z)
-        y = np.cross(z, x)
-        return rotmat_to_quat(np.column_stack([x, y, z]))
+    def _attitude_along(self, u_I: np.ndarray, q_prev) -> tuple[float, float, float, float]:
+        """q_LB with body X along u_I (in I) and body Z as close as possible to the previous
+        command's (no roll manoeuvre): :func:`attitude_along`."""
+        # the product stays numpy's (OpenBLAS rounds it with fused multiply-adds)
+        return attitude_along((self._R_IL.T @ u_I).tolist(), q_prev)
 
     def _calc_plan(self, context, output):
         output.set_value(context.get_abstract_state(int(self._mem)).get_value().plan)
@@ -259,17 +335,23 @@ class Guidance(LeafSystem):
         t = context.get_time()
         nav = self._nav.Eval(context)
         mem: _Memory = context.get_abstract_state(int(self._mem)).get_value()
-        q_old = context.get_discrete_state(self._cmd).get_value()[0:4]
+        q_old = context.get_discrete_state(self._cmd).get_value()[0:4].tolist()
         throttle = 0.0
         if not nav.valid:
             return
+        # the products stay numpy's (OpenBLAS rounds them with fused multiply-adds)
         p_I = self._p_IL + self._R_IL @ nav.p_L
         v_I = self._R_IL @ nav.v_L
         # navigated non-gravitational acceleration (for burnout detection)
         accel = 0.0
         if mem.last_v_I is not None and t > mem.last_t_s:
-            dv = (v_I - mem.last_v_I) / (t - mem.last_t_s)
-            accel = float(np.linalg.norm(dv - gravitation(p_I, self._n_zonal)))
+            dt = t - mem.last_t_s
+            (v0, v1, v2), (u0, u1, u2) = v_I.tolist(), mem.last_v_I.tolist()
+            g0, g1, g2 = self._gravity(*p_I.tolist())
+            a0 = (v0 - u0) / dt - g0
+            a1 = (v1 - u1) / dt - g1
+            a2 = (v2 - u2) / dt - g2
+            accel = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
         mem = replace(mem, last_v_I=v_I, last_t_s=t)
 
         if mem.phase == Phase.PROGRAMME:
@@ -303,20 +385,16 @@ class Guidance(LeafSystem):
                 mem = replace(mem, phase=Phase.INJECTION, plan=plan)
         if mem.phase == Phase.INJECTION:
             q_cmd, throttle = self._inject(t, mem.plan, q_old)
-        if q_cmd @ q_old < 0.0:
-            q_cmd = -q_cmd
         # shape the command: turn at most max_command_rate per cycle
-        turn = rotation_vector_from_quat(quat_multiply(quat_conjugate(q_old), q_cmd))
-        limit = self._max_command_rate_rad_s * self._period
-        if np.linalg.norm(turn) > limit:
-            turn *= limit / np.linalg.norm(turn)
-            q_cmd = quat_multiply(q_old, quat_from_rotation_vector(turn))
-        w = turn / self._period
+        if not isinstance(q_cmd, tuple):
+            q_cmd = q_cmd.tolist()
+        q_cmd, w = shape_command(q_cmd, q_old, self._max_command_rate_rad_s * self._period,
+                                 self._period)
         if mem.phase == Phase.INJECTION:
-            w = np.zeros(3)
-        state.get_mutable_discrete_state(self._cmd).SetFromVector(
-            np.concatenate([q_cmd, w, [throttle, float(mem.phase)]]))
-        state.get_mutable_discrete_state(self._engine).SetFromVector(np.array([throttle]))
+            w = (0.0, 0.0, 0.0)
+        discrete = state.get_mutable_discrete_state()
+        discrete.set_value(self._cmd, (*q_cmd, *w, throttle, float(mem.phase)))
+        discrete.set_value(self._engine, (throttle,))
         state.get_mutable_abstract_state(int(self._mem)).set_value(mem)
 
     def _steer(self, t, p_I, v_I, mem: _Memory, q_old):
@@ -343,7 +421,7 @@ class Guidance(LeafSystem):
                                   jacobian=jacobian, jacobian_age=age)
                 else:
                     mem = replace(mem, phase=Phase.TERMINAL_HOLD)
-            u = thrust_direction(params, mem.frame, t)[0]
+            u = np.array(thrust_direction_xyz(params.tolist(), mem.frame, t))
         else:
             p_n, v_n, u_n = self._prog.nominal(t)
             dp, dv = p_I - p_n, v_I - v_n

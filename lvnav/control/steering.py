@@ -77,6 +77,19 @@ def thrust_direction(params: np.ndarray, frame: SteeringFrame, t_s: float) -> np
             + np.sin(psi)[:, None] * frame.z_I)
 
 
+def thrust_direction_xyz(params, frame: SteeringFrame, t_s: float) -> tuple[float, float, float]:
+    """``thrust_direction`` of one parameter row (A, B, C, D) on floats (the per-cycle path)."""
+    a, b, c, d = params
+    tau = t_s - frame.t_ref_s
+    theta = math.atan(a + b * tau)
+    psi = c + d * tau
+    cp = math.cos(psi)
+    cpc, cps, sp = cp * math.cos(theta), cp * math.sin(theta), math.sin(psi)
+    x, y, z = frame.x_I.tolist(), frame.y_I.tolist(), frame.z_I.tolist()
+    return (cpc * x[0] + cps * y[0] + sp * z[0], cpc * x[1] + cps * y[1] + sp * z[1],
+            cpc * x[2] + cps * y[2] + sp * z[2])
+
+
 def params_from_direction(u_I: np.ndarray, frame: SteeringFrame) -> np.ndarray:
     """Parameters (A, 0, C, 0) that point along ``u_I`` now."""
     ux, uy, uz = u_I @ frame.x_I, u_I @ frame.y_I, u_I @ frame.z_I
@@ -105,15 +118,17 @@ def _thrust_vectors(params: np.ndarray, frame: SteeringFrame, times: np.ndarray,
             for row in zip(ux.tolist(), uy.tolist(), uz.tolist(), strict=True)]
 
 
-def _gravitation_kernel(n_zonal: int):
-    """``lvnav.earth.gravitation`` of one point as floats, ``(x, y, z) -> (gx, gy, gz)``.
+def gravitation_kernel(n_zonal: int, *, array_power: bool = True):
+    """``lvnav.earth.gravitation`` of one point on floats: ``(x, y, z) -> (gx, gy, gz)``.
 
-    The operations of the numpy form (on arrays) in its order, so the bits are the same: the
-    sums ``0.0 + ...`` of its series, ``(a/r)**2`` squared (numpy's power on arrays squares for
-    2), ``(a/r)**n`` by ``pow`` above. Not ``earth.gravitation_xyz``, which groups the
-    series differently (a few last bits).
+    The operations of the numpy form in its order, so the bits are the same: the sums
+    ``0.0 + ...`` of its series and ``(a/r)**n`` as numpy takes it. numpy squares an array for
+    ``**2`` but calls ``pow`` on a scalar: ``array_power`` True mirrors the form on (n, 3)
+    arrays (the batched prediction), False on one (3,) point. Not ``earth.gravitation_xyz``,
+    which groups the series differently (a few last bits).
     """
-    if n_zonal == 2:  # the onboard model's usual field, written out
+    terms = [(n, _ZONAL[n]) for n in range(2, n_zonal + 1)]
+    if n_zonal == 2 and array_power:  # the prediction's usual field, written out
 
         def gravity_j2(x, y, z):
             r = math.sqrt(x * x + y * y + z * z)
@@ -127,7 +142,6 @@ def _gravitation_kernel(n_zonal: int):
             return x * radial, y * radial, z * radial - gm_r2 * s_z
 
         return gravity_j2
-    terms = [(n, _ZONAL[n]) for n in range(2, n_zonal + 1)]
 
     def gravity(x, y, z):
         r = math.sqrt(x * x + y * y + z * z)
@@ -137,7 +151,7 @@ def _gravitation_kernel(n_zonal: int):
         for n, jn in terms:
             pn, dpn = _legendre(n, u)
             ar = A_M / r
-            k = jn * (ar * ar if n == 2 else ar**n)
+            k = jn * (ar * ar if n == 2 and array_power else ar**n)
             s_r = s_r + k * ((n + 1) * pn + u * dpn)
             s_z = s_z + k * dpn
         gm_r2 = GM_M3_S2 / (r * r)
@@ -182,7 +196,7 @@ def predict(p_I, v_I, t0_s: float, tf_s: float, params: np.ndarray, frame: Steer
     f1 = _thrust_vectors(params, frame, starts, a_nodes[:-1])
     f2 = _thrust_vectors(params, frame, mids, thrust_acceleration(mids))
     f4 = _thrust_vectors(params, frame, starts + h, a_nodes[1:])
-    gravity = _gravitation_kernel(n_zonal)
+    gravity = gravitation_kernel(n_zonal)
     half, sixth = 0.5 * h, h / 6.0
     p0 = tuple(float(c) for c in np.asarray(p_I, float))
     v0 = tuple(float(c) for c in np.asarray(v_I, float))
