@@ -31,7 +31,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvnav.earth import _ZONAL, A_M, GM_M3_S2, J2, _legendre
+from lvnav.earth import (
+    A_M,
+    GM_M3_S2,
+    J2,
+    J3,
+    J4,
+    _legendre,  # gravitation's own polynomials: the same bits
+)
 
 
 @dataclass(frozen=True)
@@ -127,7 +134,7 @@ def gravitation_kernel(n_zonal: int, *, array_power: bool = True):
     arrays (the batched prediction), False on one (3,) point. Not ``earth.gravitation_xyz``,
     which groups the series differently (a few last bits).
     """
-    terms = [(n, _ZONAL[n]) for n in range(2, n_zonal + 1)]
+    terms = [(n, (J2, J3, J4)[n - 2]) for n in range(2, n_zonal + 1)]
     if n_zonal == 2 and array_power:  # the prediction's usual field, written out
 
         def gravity_j2(x, y, z):
