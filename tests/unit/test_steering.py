@@ -11,6 +11,7 @@ from lvnav.analysis.orbit import flight_path_angle, state_from_elements
 from lvnav.control.steering import (
     SteeringFrame,
     TerminalTarget,
+    newton_step,
     params_from_direction,
     predict,
     solve,
@@ -148,6 +149,70 @@ def test_prediction_with_no_time_left_returns_the_state():
     np.testing.assert_array_equal(v, np.tile(V_LEO, (3, 1)))
 
 
+def _predict_numpy(p_I, v_I, t0_s, tf_s, params, frame, thrust_acceleration, n_zonal=2,
+                   step_s=2.0):
+    """The batched numpy form of ``predict`` that the float integration replaced (reference)."""
+    params = np.atleast_2d(params)
+    n = params.shape[0]
+    p = np.tile(np.asarray(p_I, float), (n, 1))
+    v = np.tile(np.asarray(v_I, float), (n, 1))
+    span = tf_s - t0_s
+    if span <= 0.0:
+        return p, v
+    steps = max(1, int(np.ceil(span / step_s)))
+    h = span / steps
+    times = t0_s + h * np.arange(steps + 1)
+    mids = times[:-1] + 0.5 * h
+    a_nodes = thrust_acceleration(times)
+    a_mids = thrust_acceleration(mids)
+
+    def accel(pp, t, a_t):
+        return gravitation(pp, n_zonal) + a_t * thrust_direction(params, frame, t)
+
+    for k in range(steps):
+        t = times[k]
+        k1v = accel(p, t, a_nodes[k])
+        k1p = v
+        k2v = accel(p + 0.5 * h * k1p, t + 0.5 * h, a_mids[k])
+        k2p = v + 0.5 * h * k1v
+        k3v = accel(p + 0.5 * h * k2p, t + 0.5 * h, a_mids[k])
+        k3p = v + 0.5 * h * k2v
+        k4v = accel(p + h * k3p, t + h, a_nodes[k + 1])
+        k4p = v + h * k3v
+        p = p + (h / 6.0) * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
+        v = v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return p, v
+
+
+def test_prediction_equals_the_batched_numpy_integration_bitwise():
+    """120 random problems (50 to 400 km up, any direction and speed, spans from 0.1 to 250 s,
+    5 parameter rows, a rocket's rising acceleration, every onboard zonal degree): the float
+    integration gives the batched numpy form's bits."""
+    rng = np.random.default_rng(16)
+    degrees = set()
+    for _ in range(120):
+        d = rng.normal(size=3)
+        p = (A_M + rng.uniform(50e3, 400e3)) * d / np.linalg.norm(d)
+        v = rng.normal(size=3) * 3000.0
+        fr = SteeringFrame.at(p, rng.normal(size=3), rng.uniform(0.0, 100.0))
+        params = rng.normal(size=(5, 4)) * [0.5, 0.01, 0.1, 0.001]
+        t0 = rng.uniform(0.0, 200.0)
+        tf = t0 + rng.uniform(0.1, 250.0)
+        F, m0, mdot = rng.uniform(1e4, 1e6), rng.uniform(2e4, 1e5), rng.uniform(10.0, 300.0)
+
+        def acc(t, t0=t0, F=F, m0=m0, mdot=mdot):
+            return F / (m0 - mdot * np.clip(np.asarray(t) - t0, 0.0, 0.9 * m0 / mdot))
+
+        nz = int(rng.choice([0, 2, 3, 4]))
+        degrees.add(nz)
+        p_new, v_new = predict(p, v, t0, tf, params, fr, acc, n_zonal=nz)
+        p_ref, v_ref = _predict_numpy(p, v, t0, tf, params, fr, acc, n_zonal=nz)
+        assert p_new.shape == v_new.shape == (5, 3)
+        np.testing.assert_array_equal(p_new.view(np.uint64), p_ref.view(np.uint64))
+        np.testing.assert_array_equal(v_new.view(np.uint64), v_ref.view(np.uint64))
+    assert degrees == {0, 2, 3, 4}
+
+
 # -- residuals and the solve -----------------------------------------------------------------
 
 
@@ -212,3 +277,32 @@ def test_solve_converges_and_the_burnout_meets_the_target(tilt_deg):
         assert abs(vv @ n) < 1e-2 * tol
     if tilt_deg:
         assert abs(params[2]) > 1e-4  # the plane change is steered out of plane
+
+
+def test_chord_steps_on_a_reused_jacobian_converge_with_one_prediction_each():
+    """guidance.jacobian_refresh_cycles > 1: once Newton steps from 'pitched 30 deg up' are
+    within a unit of scaled residual, chord steps on the last Jacobian converge (below 1e-6 in
+    ten, each a factor 3 smaller down to the rounding floor). Each chord step's residual is
+    that of the nominal trajectory alone: the full step's at the same parameters to rounding
+    (numpy's product of one row with the plane normal rounds unlike five rows'); it returns
+    the Jacobian it was given."""
+    p, v, target = _synthetic(math.radians(0.2))
+    fr = SteeringFrame.at(p, target.plane_normal_I, 0.0)
+    acc = _constant(20.0)
+    params = params_from_direction(math.cos(0.5) * fr.x_I + math.sin(0.5) * fr.y_I, fr)
+    for _ in range(12):
+        params, norm, J = newton_step(p, v, 0.0, 120.0, params, fr, target, acc)
+        if norm < 1.0:
+            break
+    assert norm < 1.0 and J.shape == (4, 4)
+    norms = []
+    for _ in range(10):
+        _, full_norm, _ = newton_step(p, v, 0.0, 120.0, params, fr, target, acc)
+        params, norm, J_used = newton_step(p, v, 0.0, 120.0, params, fr, target, acc,
+                                           jacobian=J)
+        assert J_used is J
+        assert norm == pytest.approx(full_norm, rel=1e-12, abs=1e-14)
+        norms.append(norm)
+    assert norms[-1] < 1e-6
+    # linear convergence down to the rounding floor (~1e-12)
+    assert all(b < a / 3.0 for a, b in zip(norms[:-1], norms[1:], strict=True) if a > 1e-9)
