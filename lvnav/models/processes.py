@@ -60,10 +60,20 @@ def gauss_markov_step(dt_s: float, time_s, sigma):
 
 
 def ar1_filter(phi: float, drive: np.ndarray, axis: int = -1) -> np.ndarray:
-    """y[k] = phi y[k-1] + drive[k] along ``axis``, y[-1] = 0 (one ``scipy.signal.lfilter``)."""
-    from scipy.signal import lfilter  # deferred: scipy.signal costs ~0.4 s to import
+    """y[k] = phi y[k-1] + drive[k] along ``axis``, y[-1] = 0.
 
-    return lfilter([1.0], [1.0, -phi], drive, axis=axis)
+    The recursion of ``scipy.signal.lfilter([1], [1, -phi], drive, axis)``, the same
+    arithmetic (``drive[k] + phi * y[k-1]``, bitwise equal: tests/unit/test_processes.py),
+    one vectorised step per k across the other axes, without importing scipy.signal (over a
+    second of CPU at every build that aligns a SINS).
+    """
+    d = np.moveaxis(np.asarray(drive, dtype=float), axis, 0)
+    y = np.empty_like(d)
+    if len(d):
+        y[0] = d[0]
+        for k in range(1, len(d)):
+            y[k] = d[k] + phi * y[k - 1]
+    return np.moveaxis(y, 0, axis)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from lvnav import messages as msg
 from lvnav.earth import A_M, OMEGA_E_RAD_S, gravitation_xyz
@@ -145,7 +146,8 @@ class LaunchVehiclePlant(LeafSystem):
     :mod:`lvnav.vehicle.dynamics`) runs for each derivative the integrator asks for (each stage
     of a step is a new state, so a cache entry shared with the outputs would never be reused;
     Drake caches the derivatives themselves) and for ``flight_quantities`` when it is read (at
-    the log instants). ``truth_state`` and ``sensed_integrals`` read the state alone, so they
+    the log instants). What changes only at events, the configuration and the commands read
+    from the inputs, is one cache entry. ``truth_state`` and ``sensed_integrals`` read the state alone, so they
     have no direct feedthrough (in kinematic mode ``truth_state`` reads ``attitude_command``).
 
     Model:
@@ -190,6 +192,15 @@ class LaunchVehiclePlant(LeafSystem):
         commands = ((self._attitude, self._engine) if self._kinematic else
                     (self._tvc, self._roll, self._racs, self._engine))
         now = {self.time_ticket(), self.xc_ticket(), self.xd_ticket()}
+        # The configuration and the commands change only at events (discrete state, the
+        # discrete outputs upstream): one cache entry, read by every stage of every step
+        # between two events, instead of four input ports and two state groups per derivative.
+        self._mode_cache = self.DeclareCacheEntry(
+            "configuration and commands",
+            ValueProducer(allocate=AbstractValue.Make((1, True, 1, Commands())).Clone,
+                          calc=self._calc_mode),
+            {self.xd_ticket()} | {self.input_port_ticket(port.get_index())
+                                  for port in commands})
         truth = now | ({self.input_port_ticket(self._attitude.get_index())}
                        if self._kinematic else set())
         self.DeclareVectorOutputPort("truth_state", BasicVector(msg.TRUTH_STATE.size),
@@ -294,14 +305,17 @@ class LaunchVehiclePlant(LeafSystem):
                         throttle, tuple(self._racs.Eval(context).tolist()),
                         float(self._roll.Eval(context)[0]))
 
+    def _calc_mode(self, context, value) -> None:
+        k, fairing_on = self._configuration(context)
+        lit = self._lit_stage(context)
+        value.set_value((k, fairing_on, lit, self._commands(context, k, lit)))
+
     def evaluation(self, context) -> PlantEvaluation:
         """The model (:func:`evaluate`) at ``context``: the derivatives and air data."""
         x = context.get_continuous_state_vector().CopyToVector().tolist()
-        k, fairing_on = self._configuration(context)
+        k, fairing_on, lit, commands = self._mode_cache.Eval(context)
         attitude = self._attitude.Eval(context).tolist() if self._kinematic else x[6:13]
-        lit = self._lit_stage(context)
-        return evaluate(self._p, context.get_time(), x, k, fairing_on, attitude,
-                        self._commands(context, k, lit), lit)
+        return evaluate(self._p, context.get_time(), x, k, fairing_on, attitude, commands, lit)
 
     def DoCalcTimeDerivatives(self, context, derivatives):  # noqa: N802 (Drake's name)
         derivatives.get_mutable_vector().SetFromVector(np.array(self.evaluation(context).xdot))

@@ -18,6 +18,7 @@ from lvnav.models.processes import (
     OCXO,
     TCXO,
     GaussMarkov,
+    ar1_filter,
     clock_process_noise,
     gauss_markov_discretization,
     gauss_markov_step,
@@ -108,3 +109,19 @@ def test_clock_process_noise_is_the_integral():
             Q[i, j] = quad(lambda s, i=i, j=j: (np.array([[1, s], [0, 1]])
                            @ np.diag([s_f, s_g]) @ np.array([[1, 0], [s, 1]]))[i, j], 0, dt)[0]
     assert clock_process_noise(TCXO.h0, TCXO.h_minus2, dt) == pytest.approx(Q, rel=1e-10)
+
+
+@pytest.mark.parametrize("shape, axis", [((5000,), -1), ((3, 4000), -1), ((6000, 6), 0),
+                                         ((2, 700, 3), 1), ((0, 3), 0)])
+def test_ar1_filter_is_the_lfilter_recursion_bitwise(shape, axis):
+    """Reference: scipy.signal.lfilter([1], [1, -phi]), the filter ar1_filter replaced: the
+    same numbers to the last bit, for several phi, shapes and axes."""
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(7)
+    for phi in (0.0, 0.5, 0.999999, math.exp(-0.01 / 300.0), -0.3):
+        drive = rng.standard_normal(shape) * 10.0 ** rng.uniform(-8, 2)
+        got = ar1_filter(phi, drive, axis=axis)
+        want = lfilter([1.0], [1.0, -phi], drive, axis=axis)
+        assert got.shape == want.shape
+        assert np.array_equal(got, want)
