@@ -147,8 +147,9 @@ class LaunchVehiclePlant(LeafSystem):
     of a step is a new state, so a cache entry shared with the outputs would never be reused;
     Drake caches the derivatives themselves) and for ``flight_quantities`` when it is read (at
     the log instants). What changes only at events, the configuration and the commands read
-    from the inputs, is one cache entry. ``truth_state`` and ``sensed_integrals`` read the state alone, so they
-    have no direct feedthrough (in kinematic mode ``truth_state`` reads ``attitude_command``).
+    from the inputs, is one cache entry. ``truth_state`` and ``sensed_integrals`` read the
+    state alone, so they have no direct feedthrough (in kinematic mode ``truth_state`` reads
+    ``attitude_command``).
 
     Model:
         - translation in I: ``dv/dt = g(p) + R_IB (F_thrust + F_aero) / m``, with the zonal
