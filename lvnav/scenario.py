@@ -643,6 +643,8 @@ def _validate_guidance(c: _Checker, g: GuidanceConfig, a: AutopilotConfig, v: Ve
     c.within(f"{p}.max_command_rate_deg_s", g.max_command_rate_deg_s, 0.1, 90.0)
     if g.onboard_gravity_zonal_degree not in (0, 2, 3, 4):
         c.fail(f"{p}.onboard_gravity_zonal_degree", "must be 0 (central), 2, 3 or 4")
+    if not (isinstance(g.jacobian_refresh_cycles, int) and g.jacobian_refresh_cycles >= 1):
+        c.fail(f"{p}.jacobian_refresh_cycles", "must be a whole number >= 1")
     p = "autopilot"
     n_solid = sum(1 for st in v.stages if st.kind == "solid")
     c.same_length(f"{p}.tvc_natural_frequency_rad_s", a.tvc_natural_frequency_rad_s,

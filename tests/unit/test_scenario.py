@@ -169,6 +169,8 @@ BAD_INPUTS = [
      "six_dof"),
     ("integrator typo", _set("simulation", "integrator", "runge_kutta4"),
      "simulation.integrator", "runge_kutta3"),
+    ("jacobian refresh below one", _set("guidance", "jacobian_refresh_cycles", 0),
+     "guidance.jacobian_refresh_cycles", "whole number"),
     ("stage kind typo", _set("vehicle", "stages", 0, "kind", "hybrid"),
      "vehicle.stages[0].kind", "solid"),
     ("liquid stage not on top", _liquid_middle_stage, "vehicle.stages[2].kind",
