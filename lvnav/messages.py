@@ -115,7 +115,10 @@ def _matrix_get(s, shape):
 
 def _block_set(s):
     def set_(self, value):
-        self.vector[s] = np.asarray(value, dtype=float).reshape(-1)
+        if type(value) is tuple:  # the float kernels' results: numpy takes them as they are
+            self.vector[s] = value
+        else:
+            self.vector[s] = np.asarray(value, dtype=float).reshape(-1)
     return set_
 
 
