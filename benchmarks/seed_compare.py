@@ -44,7 +44,7 @@ def _seeds(text: str) -> list[int]:
 
 
 def _fmt(x) -> str:
-    return "-" if x is None else f"{x:.4g}"
+    return "-" if x is None else f"{x:.6g}"
 
 
 def main() -> int:
