@@ -77,6 +77,7 @@ from lvnav.frames import (
 )
 from lvnav.messages import frozen
 from lvnav.models.grades import STANDARD_GRAVITY_M_S2, PlatformGrade
+from lvnav.rng import NOISE_BLOCK_SAMPLES, NoiseBlocks  # noqa: F401 (NOISE_BLOCK_SAMPLES re-exported)
 
 UNBALANCE_AXIS = (2, 0, 1)
 """k(i): the axis of gyro i's kinematic moment, for i = x, y, z (deviation 3)."""
@@ -310,7 +311,6 @@ def _pitch_yaw_roll_of_quat(q0, q1, q2, q3):
 
 # --- the system ------------------------------------------------------------------------------
 
-NOISE_BLOCK_SAMPLES = 1000
 """Samples per block of noise: block b holds the normals of samples b B ... (b + 1) B - 1."""
 
 PLATFORM_STATE = msg.VectorLayout(
@@ -436,8 +436,7 @@ class GyroStabilizedPlatform(LeafSystem):
             e.free_drift, e.acceleration_drift, e.unbalance_drift, e.rigidity_drift))
         self._gimbal_bias = tuple(float(x) for x in e.gimbal_bias)
         self._noisy = e.vrw > 0.0 or e.gimbal_noise > 0.0
-        self._block_index = -1  # the cached noise block (none yet)
-        self._block = None
+        self._noise = NoiseBlocks(self._noise_seed, N_NORMALS_PER_SAMPLE)
 
         self._integrals = self.DeclareVectorInputPort("sensed_integrals",
                                                       msg.SENSED_INTEGRALS.size)
@@ -477,12 +476,7 @@ class GyroStabilizedPlatform(LeafSystem):
         Row k mod B of block k div B (B = ``NOISE_BLOCK_SAMPLES``, the class docstring):
         accelerometer noise x, y, z, then gimbal noise pitch, yaw, roll. A fresh list.
         """
-        b, row = divmod(int(k), NOISE_BLOCK_SAMPLES)
-        if b != self._block_index:
-            rng = np.random.default_rng(np.random.SeedSequence([self._noise_seed, b]))
-            self._block = rng.standard_normal((NOISE_BLOCK_SAMPLES, N_NORMALS_PER_SAMPLE))
-            self._block_index = b
-        return self._block[row].tolist()
+        return self._noise.row(k)
 
     def state_vector(self, context) -> np.ndarray:
         """The state in this system's ``context`` (``PLATFORM_STATE``), a copy."""

@@ -7,6 +7,7 @@ from pydrake.systems.framework import LeafSystem
 
 from lvnav import messages as msg
 from lvnav.models.grades import AccelerometerGrade, GyroGrade
+from lvnav.rng import NOISE_BLOCK_SAMPLES, NoiseBlocks  # noqa: F401 (NOISE_BLOCK_SAMPLES re-exported)
 from lvnav.sensors.inertial_errors import (
     N_NORMALS_PER_SAMPLE,
     ImuErrors,
@@ -17,7 +18,6 @@ from lvnav.sensors.inertial_errors import (
     imu_error_floats,
 )
 
-NOISE_BLOCK_SAMPLES = 1000
 """Samples per block of noise: block b holds the normals of samples b B ... (b + 1) B - 1."""
 
 IMU_STATE = msg.VectorLayout(
@@ -133,8 +133,7 @@ class StrapdownImu(LeafSystem):
         markov0 = draw_markov_state(self._errors, rng)
         self._noise_seed = int(rng.integers(0, 2**63 - 1))
         self._period_s = period_s
-        self._block_index = -1  # the cached noise block (none yet)
-        self._block = None
+        self._noise = NoiseBlocks(self._noise_seed, N_NORMALS_PER_SAMPLE)
 
         self._input = self.DeclareVectorInputPort("sensed_integrals",
                                                   msg.SENSED_INTEGRALS.size)
@@ -164,12 +163,7 @@ class StrapdownImu(LeafSystem):
         :func:`~lvnav.sensors.inertial_errors.corrupt_increments`' order: w_a (3), w_g (3),
         Markov accelerometer (3), Markov gyro (3). A fresh list.
         """
-        b, row = divmod(int(k), NOISE_BLOCK_SAMPLES)
-        if b != self._block_index:
-            rng = np.random.default_rng(np.random.SeedSequence([self._noise_seed, b]))
-            self._block = rng.standard_normal((NOISE_BLOCK_SAMPLES, N_NORMALS_PER_SAMPLE))
-            self._block_index = b
-        return self._block[row].tolist()
+        return self._noise.row(k)
 
     def samples_at_rest(self, f_B, w_IB_B, n: int, rng: np.random.Generator):
         """n samples of this IMU (its own drawn errors) standing still before the run starts.
