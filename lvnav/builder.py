@@ -49,10 +49,11 @@ the Sensors the units that measure it; the Onboard computer what reads only thos
 """
 
 import copy
+import dataclasses
 import functools
 import math
 from dataclasses import asdict, dataclass, field
-from datetime import datetime
+from datetime import datetime, timedelta
 from pathlib import Path
 
 import numpy as np
@@ -123,6 +124,29 @@ from lvnav.vehicle.plant_config import Dispersions, Environment, Wind
 def launch_epoch(launch: Launch) -> datetime:
     """Lift-off (t = 0) as an aware UTC datetime."""
     return datetime.fromisoformat(launch.epoch_utc.replace("Z", "+00:00"))
+
+
+LAUNCH_TIME_RNG = "launch_time"
+"""The name of the random element that draws a run's lift-off inside the launch window."""
+
+
+def flown_launch(launch: Launch, dispersions_enabled: bool, seed: int) -> Launch:
+    """The lift-off a run flies: with dispersions on and a launch window (``launch.window_s``),
+    ``epoch_utc`` plus a time drawn uniformly in the window (to the millisecond, so that the
+    written scenario states it exactly), its window then 0; else ``launch`` itself.
+
+    The trajectory in the launch frame does not depend on the lift-off time (the Earth, its
+    gravity, atmosphere and winds are the same seen from the pad); the GPS sky does: each run
+    of a campaign meets its own satellites' geometry and signal-in-space errors.
+    """
+    if not (dispersions_enabled and launch.window_s > 0.0):
+        return launch
+    offset_ms = int(element_rng(seed, LAUNCH_TIME_RNG).integers(0, round(launch.window_s * 1e3)
+                                                                  + 1))
+    epoch = launch_epoch(launch) + timedelta(milliseconds=offset_ms)
+    stamp = epoch.strftime("%Y-%m-%dT%H:%M:%S") + (f".{offset_ms % 1000:03d}Z"
+                                                   if offset_ms % 1000 else "Z")
+    return dataclasses.replace(launch, epoch_utc=stamp, window_s=0.0)
 
 
 def launch_frame(launch: Launch) -> tuple[LaunchFrame, float]:
@@ -340,7 +364,8 @@ def gps_precise(config: GpsConfig, launch: Launch, end_time_s: float,
                 source: str = "<scenario>") -> PreciseEphemeris | None:
     """The precise products the truth's satellites come from (``gps.precise_orbit_file``,
     ``gps.precise_clock_file``), checked to cover the run from its start (``-pad_hold_s``,
-    less ``PRECISE_SPAN_MARGIN_S``) to ``end_time_s``; None without an orbit file. Relative
+    less ``PRECISE_SPAN_MARGIN_S``) to ``end_time_s`` after the launch window's last lift-off
+    (``launch.window_s`` after ``launch.epoch_utc``); None without an orbit file. Relative
     paths are relative to the working directory, as ``gps.ephemeris_file`` is. The files read
     are kept for the process (keyed by their names, sizes and modification times).
 
@@ -362,10 +387,13 @@ def gps_precise(config: GpsConfig, launch: Launch, end_time_s: float,
     week, seconds = utc_to_gps_week_seconds(launch_epoch(launch))
     try:
         precise.check_span(week, seconds, -launch.pad_hold_s - PRECISE_SPAN_MARGIN_S,
-                           end_time_s)
+                           launch.window_s + end_time_s)
     except ValueError as e:
+        window = (f", lift-off up to launch.window_s = {launch.window_s:g} s after "
+                  "launch.epoch_utc" if launch.window_s else "")
         raise ScenarioError(source, field, f"{e} (the run: {-launch.pad_hold_s:g} s to "
-                            f"simulation.end_time_s = {end_time_s:g} s from lift-off)") from None
+                            f"simulation.end_time_s = {end_time_s:g} s from lift-off"
+                            f"{window})") from None
     return precise
 
 
@@ -1047,7 +1075,17 @@ def assemble(scenario: Scenario, programme: Programme | None, *,
     Args:
         programme: stage 1's attitude programme (six_dof mode; :mod:`lvnav.programmes`).
         navigator: a navigator of one's own in place of lvnav's (:func:`onboard_diagram`).
+
+    With a launch window and dispersions on, the diagram flies the run's own lift-off time
+    (:func:`flown_launch`): the built diagram's ``scenario`` is then the flown one, its
+    ``launch.epoch_utc`` the drawn time. The precise products are checked to cover the whole
+    window.
     """
+    if scenario.gps.enabled and scenario.launch.window_s > 0.0:
+        gps_precise(scenario.gps, scenario.launch, scenario.simulation.end_time_s,
+                    scenario.name or "<scenario>")
+    scenario = dataclasses.replace(scenario, launch=flown_launch(
+        scenario.launch, scenario.dispersions.enabled, scenario.seed))
     params = plant_parameters(scenario.vehicle, scenario.environment, scenario.dispersions,
                               scenario.launch, scenario.simulation.plant_mode, scenario.seed)
     frame, S0 = launch_frame(scenario.launch)

@@ -94,6 +94,9 @@ class Launch:
     site: Site = field(default_factory=Site)
     azimuth_deg: float = 0.0  # launch azimuth: the L frame's X axis, from north towards east
     pad_hold_s: float = 0.0  # time on the pad before lift-off; the run starts at t = -pad_hold_s
+    # the launch window, s after epoch_utc: with dispersions on, each run lifts off at a time
+    # drawn uniformly inside it (its own GPS sky); 0 (or dispersions off): at epoch_utc
+    window_s: float = 0.0
 
 
 @dataclass
@@ -605,6 +608,7 @@ def _validate_launch(c: _Checker, launch: Launch) -> None:
     c.within("launch.site.height_m", launch.site.height_m, -500.0, 9000.0)
     c.within("launch.azimuth_deg", launch.azimuth_deg, -360.0, 360.0)
     c.non_negative("launch.pad_hold_s", launch.pad_hold_s)
+    c.within("launch.window_s", launch.window_s, 0.0, 86400.0)
 
 
 def _validate_vehicle(c: _Checker, v: Vehicle) -> None:

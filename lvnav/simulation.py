@@ -428,6 +428,7 @@ def summary(result: RunResult) -> dict:
         "seed": result.scenario.seed,
         "plant_mode": result.scenario.simulation.plant_mode,
         "navigation": result.scenario.navigation,
+        "launch_epoch_utc": result.scenario.launch.epoch_utc,
         "events": [{"name": e.name, "t_s": round(e.t_s, 3)} for e in events],
         "sim_time_s": result.sim_time_s,
         "wall_time_s": result.wall_time_s,

@@ -325,3 +325,44 @@ def test_precise_products_must_cover_the_run(monkeypatch):
     s.simulation.end_time_s = 5.0
     built = build_diagram(s)
     assert built.systems["GpsConstellation"].model.precise is not None
+
+
+def test_launch_window_draws_each_run_its_own_lift_off():
+    """With dispersions on, a run lifts off inside ``launch.window_s``: the same time for a
+    seed, other times for other seeds, spread over the window; to the millisecond (the written
+    epoch states it exactly); at ``epoch_utc`` with dispersions off or no window."""
+    launch = lvnav.scenario.Launch(epoch_utc="2021-04-28T19:29:43Z", window_s=3200.0)
+    t0 = B.launch_epoch(launch)
+    offsets = []
+    for seed in range(1, 201):
+        flown = B.flown_launch(launch, True, seed)
+        assert flown.window_s == 0.0
+        assert B.flown_launch(launch, True, seed) == flown
+        dt = (B.launch_epoch(flown) - t0).total_seconds()
+        assert 0.0 <= dt <= 3200.0 and abs(dt * 1e3 - round(dt * 1e3)) < 1e-6
+        offsets.append(dt)
+    # uniform on [0, 3200 s]: mean 1600 s, sigma of the mean of 200 draws 65 s
+    assert abs(np.mean(offsets) - 1600.0) < 4 * 3200.0 / np.sqrt(12 * 200)
+    assert min(offsets) < 160.0 and max(offsets) > 3040.0
+    assert B.flown_launch(launch, False, 1) is launch
+    assert B.flown_launch(lvnav.scenario.Launch(), True, 1) == lvnav.scenario.Launch()
+
+
+def test_launch_window_must_lie_inside_the_precise_products(monkeypatch):
+    """The precise products are checked to cover the run from the window's first lift-off to
+    its last one's end: VV01's real sky (clock file 19:30-20:30 GPST) takes a 360 s ascent
+    launched in a 3200 s window from 19:30:01 GPST, not a 3300 s window; the built diagram
+    flies the run's drawn epoch, which the summary reports."""
+    monkeypatch.chdir(REPO)
+    s = lvnav.load_scenario("scenarios/vv01_real_gps.yaml", [
+        "launch.epoch_utc='2021-04-28T19:29:43Z'", "launch.window_s=3200",
+        "simulation.end_time_s=360", "dispersions.enabled=true"], seed=7)
+    B.gps_precise(s.gps, s.launch, s.simulation.end_time_s, s.name)
+    wide = copy.deepcopy(s)
+    wide.launch.window_s = 3300.0
+    with pytest.raises(lvnav.ScenarioError, match="do not cover.*launch.window_s = 3300 s"):
+        build_diagram(wide)
+    s.simulation.end_time_s = 1.0
+    built = build_diagram(s)
+    assert built.scenario.launch == B.flown_launch(s.launch, True, 7)
+    assert built.scenario.launch.epoch_utc != s.launch.epoch_utc
