@@ -46,7 +46,8 @@ __version__ = "0.1.0"
 _PUBLIC = {
     "lvnav.scenario": ("Scenario", "ScenarioError", "load_scenario", "load_scenario_text",
                        "to_yaml", "InsConfig", "GpsConfig"),
-    "lvnav.navigation.filter_config": ("FilterConfig", "GpsReceiverFilterConfig"),
+    "lvnav.navigation.filter_config": ("FilterConfig", "FilterHealthConfig",
+                                       "GpsReceiverFilterConfig"),
     "lvnav.control.guidance": ("GuidanceConfig", "GuidanceTargets"),
     "lvnav.control.autopilot": ("AutopilotConfig",),
     "lvnav.control.open_loop": ("OpenLoopProgram",),

@@ -93,7 +93,12 @@ from lvnav.navigation.alignment import (
     align_by_vector_matching,
     mean_rates_from_increments,
 )
-from lvnav.navigation.filter_config import FilterConfig, GpsReceiverFilterConfig, told_sigmas
+from lvnav.navigation.filter_config import (
+    FilterConfig,
+    FilterHealthConfig,
+    GpsReceiverFilterConfig,
+    told_sigmas,
+)
 from lvnav.navigation.gps_pvt import GpsNavigator, GpsPvtFilter
 from lvnav.navigation.gps_solution_L import GpsSolutionInL
 from lvnav.navigation.integrated import IntegratedStrapdownNavigator
@@ -510,12 +515,14 @@ def add_gps_fault_injector(builder: DiagramBuilder, faults: list[GpsFault], *,
 def add_gps_navigator(builder: DiagramBuilder, solution: str,
                       config: GpsReceiverFilterConfig, oscillator: ClockParameters,
                       pad_height_m: float, period_s: float, start_time_s: float, *,
-                      observables: OutputPort | None = None) -> GpsNavigator:
+                      observables: OutputPort | None = None,
+                      health: FilterHealthConfig | None = None) -> GpsNavigator:
     """The receiver's own ``GpsNavigator`` (``solution`` "kf": its filter of this config,
     assuming ``oscillator``; "ls": a fix per epoch). The filter knows the pad's height, above
     which its multipath allowance fades."""
     pvt = GpsPvtFilter(**asdict(config), clock_h0=oscillator.h0,
-                       clock_h_minus2=oscillator.h_minus2, pad_height_m=pad_height_m)
+                       clock_h_minus2=oscillator.h_minus2, pad_height_m=pad_height_m,
+                       health=health)
     navigator = builder.AddNamedSystem(
         "GpsNavigator", GpsNavigator(solution, period_s, start_time_s, pvt_filter=pvt))
     _connect(builder, navigator, observables=observables)
@@ -932,7 +939,8 @@ def onboard_diagram(scenario: Scenario, frame: LaunchFrame, programme: Programme
         navigator_gps = add_gps_navigator(
             builder, g.solution, scenario.filter.receiver,
             filter_oscillator(scenario.filter, g.receiver_clock), frame.h_m,
-            clock.period_s(r.onboard_clock_hz, r.gps_hz), start)
+            clock.period_s(r.onboard_clock_hz, r.gps_hz), start,
+            health=scenario.filter.health)
         in_L = add_gps_solution_in_L(builder, frame,
                                      gps_solution=navigator_gps.GetOutputPort("gps_solution"))
         systems.update({"GpsNavigator": navigator_gps, "GpsSolutionInL": in_L})

@@ -137,10 +137,13 @@ def _print_summary(s: dict) -> None:
         print(f"max angle of attack (q > 5 kPa) {ex['max_angle_of_attack_deg']:.2f} deg; "
               f"longest at an actuator limit {ex.get('longest_at_actuator_limit_s', 0.0):.2f} s")
     ne = s.get("navigation_error")
+    aiding = (s.get("gps_aiding") or {}).get("integration")
     if ne:
         x, y, z = ne["position_L_m"]
         source = ne["source"] if ne.get("scheme", "none") == "none" else (
             f"{ne['source']} + GPS, {ne['scheme']}")
+        if aiding and aiding["aided_s"] <= 0.0:
+            source = f"{ne['source']} alone: the {ne['scheme']} filter never had GPS"
         print(f"navigation error ({source}) at {ne['event']}: position {ne['position_m']:.1f}"
               f" m (X {x:.1f}, Y {y:.1f}, Z {z:.1f}), velocity {ne['velocity_m_s']:.2f} m/s, "
               f"radius {ne['radius_m']:.1f} m")
@@ -148,6 +151,16 @@ def _print_summary(s: dict) -> None:
             print(f"  the filter's own 1-sigma: position {ne['position_sigma_m']:.1f} m, velocity "
                   f"{ne['velocity_sigma_m_s']:.3f} m/s; {ne['rejected_measurements']} "
                   f"measurements rejected by the gate")
+    for key, label in (("integration", "integration filter"), ("receiver", "receiver's filter")):
+        a = (s.get("gps_aiding") or {}).get(key)
+        if a:
+            print(f"GPS aiding ({label}, {a['filter']}): measurements accepted in "
+                  f"{a['aided_s']:.0f} s of {a['span_s']:.0f} s "
+                  f"({100.0 * a['aided_fraction']:.0f} % of the flight)")
+    for key, alarms in (s.get("filter_health") or {}).items():
+        for alarm in alarms:
+            print(f"filter health ({key}): {alarm['kind']} alarm first raised at "
+                  f"t = {alarm['t_s']:.1f} s")
     gps = s.get("gps")
     if gps and "error" in gps:
         e = gps["error"]
@@ -164,6 +177,16 @@ def _print_summary(s: dict) -> None:
           f"({s['real_time_factor']:.0f} x real time)")
 
 
+def summary_warnings(s: dict) -> list[str]:
+    """What a run's summary warns about: a filter that had GPS measurements for too little of
+    the flight (``gps_aiding``), and each health alarm a filter raised (``filter_health``)."""
+    out = [a["warning"] for a in (s.get("gps_aiding") or {}).values() if a.get("warning")]
+    for key, alarms in (s.get("filter_health") or {}).items():
+        out += [f"the {key} filter raised its {a['kind']} alarm at t = {a['t_s']:.1f} s"
+                for a in alarms]
+    return out
+
+
 def _run(scenario, out: Path, quiet: bool, figures: bool = True) -> int:
     from lvnav.simulation import run, summary
 
@@ -176,6 +199,8 @@ def _run(scenario, out: Path, quiet: bool, figures: bool = True) -> int:
     _write_results(result, s, out)
     if not quiet:
         _print_summary(s)
+    for warning in summary_warnings(s):
+        print(f"lvnav: warning: {warning}", file=sys.stderr)
     status = 0
     if figures:
         if not quiet:

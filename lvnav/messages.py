@@ -511,19 +511,22 @@ class GpsSolution:
     n_satellites: int = 0  # satellites used
     valid: bool = True
     source: str = ""  # "gps_ls" (one epoch) or "gps_kf" (the receiver's filter)
+    n_excluded: int = 0  # satellites of the epoch its gate or fault exclusion left out
+    alarms: int = 0  # the filter's health alarms active (bit k: filter_health.ALARMS[k])
 
     def __deepcopy__(self, memo):
         return self
 
     @classmethod
     def make(cls, t_s, gps_week, gps_seconds, p_E, v_E, clock_bias_s, clock_drift, covariance,
-             dops=(float("nan"),) * 5, n_satellites=0, valid=True, source=""):
+             dops=(float("nan"),) * 5, n_satellites=0, valid=True, source="", n_excluded=0,
+             alarms=0):
         """Read-only copies; ``dops`` is (GDOP, PDOP, HDOP, VDOP, TDOP)."""
         g, p, h, v, t = (float(d) for d in dops)
         return cls(float(t_s), int(gps_week), float(gps_seconds), frozen(p_E), frozen(v_E),
                    float(clock_bias_s), float(clock_drift),
                    frozen(np.reshape(covariance, (8, 8))), g, p, h, v, t, int(n_satellites),
-                   bool(valid), source)
+                   bool(valid), source, int(n_excluded), int(alarms))
 
 
 GPS_SOLUTION_INVALID = GpsSolution.make(float("nan"), 0, 0.0, np.zeros(3), np.zeros(3), 0.0,

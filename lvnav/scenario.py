@@ -886,6 +886,16 @@ def _validate_filter(c: _Checker, f: FilterConfig, s: Scenario) -> None:
         c.non_negative(f"{p}.{name}", getattr(r, name))
     c.positive(f"{p}.multipath_elevation_scale_deg", r.multipath_elevation_scale_deg)
     c.within(f"{p}.range_bias_channels", r.range_bias_channels, 0, 32)
+    if r.gate_probability is not None and not 0.0 < r.gate_probability < 1.0:
+        c.fail(f"{p}.gate_probability", f"must lie in (0, 1), got {r.gate_probability!r}")
+    h = f.health
+    p = "filter.health"
+    c.within(f"{p}.min_aided_fraction", h.min_aided_fraction, 0.0, 1.0)
+    if not 0.0 < h.nis_probability < 1.0:
+        c.fail(f"{p}.nis_probability", f"must lie in (0, 1), got {h.nis_probability!r}")
+    for name in ("nis_window_epochs", "divergence_epochs", "max_position_sigma_m",
+                 "max_velocity_sigma_m_s"):
+        c.positive(f"{p}.{name}", getattr(h, name))
 
 
 def _validate_grade(c: _Checker, path: str, grade) -> None:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lvnav import clock
 from lvnav import messages as msg
 from lvnav.analysis.navigation_error import error_at
 from lvnav.analysis.orbit import osculating_elements
@@ -191,7 +192,94 @@ def navigation_error_summary(result: RunResult) -> dict | None:
     check = nees_check(consistency_series(result))
     if check:
         out["nees_check"] = check
+    aiding = aiding_summary(result)
+    if aiding and "integration" in aiding:
+        out["aiding"] = aiding["integration"]
     return out
+
+
+def _gps_period_s(result: RunResult) -> float:
+    r = result.scenario.rates
+    return clock.period_s(r.onboard_clock_hz, r.gps_hz)
+
+
+def _aiding(name: str, label: str, aided_s: float, span_s: float, min_fraction: float) -> dict:
+    """One filter's aiding figures, with a warning (naming it ``label``) when it is below
+    ``min_fraction``."""
+    fraction = aided_s / span_s if span_s > 0.0 else 0.0
+    out = {"filter": name, "aided_s": float(aided_s), "span_s": float(span_s),
+           "aided_fraction": float(fraction), "warning": None}
+    if aided_s <= 0.0:
+        out["warning"] = (f"the {label} never accepted a GPS measurement in its "
+                          f"{span_s:.0f} s: its solution is not GPS-aided")
+    elif fraction < min_fraction:
+        out["warning"] = (f"the {label} accepted GPS measurements in {aided_s:.0f} s "
+                          f"of its {span_s:.0f} s ({100.0 * fraction:.0f} %, below "
+                          f"filter.health.min_aided_fraction {min_fraction:g})")
+    return out
+
+
+def aiding_summary(result: RunResult) -> dict | None:
+    """How long each onboard filter actually had GPS measurements, over the whole run: the
+    integration filter (``integration``: the GPS periods of its epochs with at least one
+    measurement accepted, the status's ``aided_s``) and the receiver's own (``receiver``: its
+    epochs with a fix), each with ``aided_s``, the span it ran ``span_s`` (its first to last
+    logged time plus one GPS period: each epoch stands for one period), ``aided_fraction``
+    and ``warning`` (None, or why the solution should not be read as GPS-aided: never, or
+    for less than ``filter.health.min_aided_fraction`` of the span). None without GPS."""
+    period = _gps_period_s(result)
+    min_fraction = result.scenario.filter.health.min_aided_fraction
+    out = {}
+    fs = result.filter_status
+    if fs is not None and len(fs) and result.scenario.integration != "none":
+        from lvnav.navigation.integrated import FILTER_STATUS as FS
+
+        t = fs[:, FS.index("t")]
+        span = float(t[-1] - t[0]) + period
+        out["integration"] = _aiding(result.scenario.integration,
+                                     f"{result.scenario.integration} integration filter",
+                                     float(fs[-1, FS.index("aided_s")]), span, min_fraction)
+    gs = result.gps_status
+    if gs is not None and len(gs) and result.built is not None \
+            and "GpsNavigator" in result.built.systems:
+        from lvnav.navigation.gps_solution_L import GPS_STATUS as GS
+
+        t = gs[:, GS.index("t")]
+        span = float(t[-1] - t[0]) + period
+        fixes = float(np.count_nonzero(gs[:, GS.index("valid")] > 0.5))
+        out["receiver"] = _aiding("receiver", "receiver's own filter", fixes * period, span,
+                                  min_fraction)
+    return out or None
+
+
+def health_summary(result: RunResult) -> dict | None:
+    """The alarms the onboard filters raised about their own health
+    (:mod:`lvnav.navigation.filter_health`): ``integration`` (the integration filter's, from
+    its status) and ``receiver`` (the receiver's filter's, from its epochs), each a list of
+    {"kind", "t_s"} (the time it was first raised), in time order, empty for a healthy
+    filter. None without either filter."""
+    from lvnav.navigation.filter_health import ALARMS, alarm_names
+
+    out = {}
+    fs = result.filter_status
+    if fs is not None and len(fs) and result.scenario.integration != "none":
+        from lvnav.navigation.integrated import FILTER_STATUS as FS
+
+        last = fs[-1]
+        raised = [(float(last[FS.index(f"t_alarm_{kind}")]), kind) for kind in ALARMS]
+        out["integration"] = [{"kind": kind, "t_s": t} for t, kind in sorted(raised)
+                              if math.isfinite(t)]
+    gs = result.gps_status
+    if gs is not None and len(gs) and result.scenario.gps.solution == "kf":
+        from lvnav.navigation.gps_solution_L import GPS_STATUS as GS
+
+        first = {}
+        for row in gs:
+            for kind in alarm_names(row[GS.index("alarms")]):
+                first.setdefault(kind, float(row[GS.index("t")]))
+        out["receiver"] = [{"kind": kind, "t_s": t}
+                           for kind, t in sorted(first.items(), key=lambda kv: kv[1])]
+    return out or None
 
 
 def ins_alone_summary(result: RunResult) -> dict | None:
@@ -310,7 +398,7 @@ def gps_summary(result: RunResult) -> dict | None:
     if result.gps_status is None or len(result.gps_status) == 0:
         return None
     name, t_sep = terminal_point_s(result)
-    t, n_sat, pdop, valid = result.gps_status.T
+    t, n_sat, pdop, valid = result.gps_status.T[:4]
     ascent = (t >= 0.0) & (t <= t_sep)
     out = {"solution": result.scenario.gps.solution,
            "epochs": int(len(t)), "epochs_without_solution": int(np.sum(valid < 0.5)),
@@ -459,6 +547,12 @@ def summary(result: RunResult) -> dict:
     gps = gps_summary(result)
     if gps is not None:
         out["gps"] = gps
+    aiding = aiding_summary(result)
+    if aiding is not None:
+        out["gps_aiding"] = aiding
+    health = health_summary(result)
+    if health is not None:
+        out["filter_health"] = health
     if last is not None:
         out["last_event"] = {"name": last.name, "t_s": last.t_s,
                              **state_summary(result, result.event_states[last.name])}

@@ -414,6 +414,16 @@ filter:
     multipath_elevation_scale_deg: 10.0
     iono_rate_sigma: 1.0            # the modelled delays' rates, as the tight filter's: the
     tropo_rate_sigma: 0.2           # slopes of the height profiles (loose A, seeds 1001-1008)
+    gate_probability: 0.9999        # chi-square gate of each satellite and each epoch, with
+                                    # fault exclusion (RAIM) when 6 or more are in view
+  health:                           # every onboard filter's watch over its own health
+    min_aided_fraction: 0.5         # warn when a filter had GPS for less of the flight
+    nis_window_epochs: 10           # the NIS test's sliding window, epochs
+    nis_probability: 0.999          # ... against its two-sided chi-square bounds
+    max_position_sigma_m: 10000.0   # covariance ceilings per axis: beyond, the filter no
+    max_velocity_sigma_m_s: 100.0   # longer knows where it is
+    divergence_epochs: 5            # epochs in a row with every measurement rejected
+    nis_low_alarm: false            # the low bound too (the receiver is pessimistic on the pad)
 
 rates:
   onboard_clock_hz: 100.0

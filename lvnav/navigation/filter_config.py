@@ -42,6 +42,35 @@ class GpsReceiverFilterConfig:
     multipath_elevation_scale_deg: float = 10.0
     iono_rate_sigma: float = 1.0  # relative errors of the modelled delays' rates (as tight)
     tropo_rate_sigma: float = 0.2
+    gate_probability: float | None = 0.9999  # chi-square gates of each satellite and epoch,
+    # with fault exclusion (null: none)
+
+
+@dataclass
+class FilterHealthConfig:
+    """Each onboard filter's watch over its own health
+    (:class:`lvnav.navigation.filter_health.HealthMonitor`, whose docstring defines the
+    alarms) and the run's warning about the GPS aiding a filter had.
+
+    Attributes:
+        min_aided_fraction: the summary warns when a filter accepted GPS measurements for
+            less than this share of the flight (never: always).
+        nis_window_epochs: the NIS test's sliding window, epochs with accepted measurements.
+        nis_probability: the two-sided probability of the window NIS's chi-square bounds.
+        max_position_sigma_m, max_velocity_sigma_m_s: the covariance's ceilings per axis.
+        divergence_epochs: epochs in a row with every measurement rejected (or the window
+            NIS above its bound) that raise the divergence alarm.
+        nis_low_alarm: test the window NIS's low bound too (a pessimistic filter; off: the
+            receiver's filter is pessimistic on the pad by design).
+    """
+
+    min_aided_fraction: float = 0.5
+    nis_window_epochs: int = 10
+    nis_probability: float = 0.999
+    max_position_sigma_m: float = 1.0e4
+    max_velocity_sigma_m_s: float = 100.0
+    divergence_epochs: int = 5
+    nis_low_alarm: bool = False
 
 
 @dataclass
@@ -107,6 +136,7 @@ class FilterConfig:
             the fields it leaves out take the data sheet of ``ins.strapdown_unit``, not the
             ``ins`` overrides; a platform grade's take PlatformGrade's defaults.
         receiver: the receiver's own PVT filter.
+        health: every onboard filter's health watch and the aiding warning.
         sigma_scale: the mismatch study's factor k (1: the design): every sensor error sigma
             the integration filter assumes is told k times its value (:func:`told_sigmas`).
     """
@@ -155,6 +185,7 @@ class FilterConfig:
     strapdown_gyro: GyroGrade | None = None
     platform: PlatformGrade | None = None
     receiver: GpsReceiverFilterConfig = field(default_factory=GpsReceiverFilterConfig)
+    health: FilterHealthConfig = field(default_factory=FilterHealthConfig)
     sigma_scale: float = 1.0
 
     def options(self) -> dict:
@@ -163,9 +194,10 @@ class FilterConfig:
         for key in ("oscillator", "bias_model", "sigma_p0_m", "sigma_v0_m_s", "receiver",
                     "g_sensitivity_sigma", "drift_rate_psd", "default_fix_sigma_m",
                     "default_fix_sigma_m_s", "strapdown_accelerometer", "strapdown_gyro",
-                    "platform", "sigma_scale"):
+                    "platform", "sigma_scale", "health"):
             d.pop(key)
         d["default_fix_sigmas"] = (self.default_fix_sigma_m, self.default_fix_sigma_m_s)
+        d["health"] = self.health
         return d
 
 

@@ -49,6 +49,7 @@ from lvnav.models.gnss.atmosphere_delays import ionospheric_delay_m, tropospheri
 from lvnav.models.gnss.constants import OMEGA_DOT_E, C
 from lvnav.models.gnss.geometry import dilution_of_precision, elevation_sines, enu_axes_E
 from lvnav.models.processes import TCXO, clock_process_noise
+from lvnav.navigation.filter_health import DIVERGENCE, HealthMonitor
 
 N_STATES = 8
 """x = (p_E (3) m, v_E (3) m/s, c * clock bias m, c * clock drift m/s)."""
@@ -313,6 +314,37 @@ def least_squares_pvt(observables, x0=None, *, ure_sigma_m=0.0, rate_sigma_floor
     return PvtResult(solution, rho - P_hat, rate - Pdot_hat, iterations, converged)
 
 
+def raim_least_squares(observables, probability: float, **options):
+    """:func:`least_squares_pvt` with snapshot RAIM fault detection and exclusion on the
+    pseudoranges: the weighted residuals' chi-square (n - 4 dof) against its ``probability``
+    quantile; when it fails with redundancy n - 4 >= 2, the satellite of the largest weighted
+    residual is excluded and the fix solved again, while the test fails; a failure with
+    redundancy 1 (detected, not excludable) gives an invalid fix. The rates are not tested.
+
+    Returns (``PvtResult`` of the satellites kept, keep (n,) bool).
+    """
+    obs = observables
+    keep = np.ones(len(obs), dtype=bool)
+    models = (options.get("iono_model_sigma", 0.0), options.get("tropo_model_sigma", 0.0))
+    while True:
+        sub = obs if keep.all() else obs.subset(keep)
+        result = least_squares_pvt(sub, **options)
+        redundancy = len(sub) - 4
+        if not result.solution.valid or redundancy < 1:
+            return result, keep
+        iono, tropo = atmospheric_corrections(sub, result.solution.p_E,
+                                              options.get("correct_ionosphere", True),
+                                              options.get("correct_troposphere", True))
+        s_p = _sigmas(sub, options.get("ure_sigma_m", 0.0), 0.0, models, iono, tropo)[0]
+        w = result.residuals_m / s_p
+        if float(w @ w) <= chi2_quantile(probability, redundancy):
+            return result, keep
+        if redundancy < 2:
+            return PvtResult(_invalid(sub, state_of(result.solution)), result.residuals_m,
+                             result.rate_residuals_m_s, result.iterations, False), keep
+        keep[np.flatnonzero(keep)[int(np.argmax(np.abs(w)))]] = False
+
+
 def state_of(solution: msg.GpsSolution) -> np.ndarray:
     """The 8-state vector (p_E, v_E, c bias, c drift) of a solution."""
     return np.concatenate([solution.p_E, solution.v_E,
@@ -375,10 +407,93 @@ def multipath_sigma_m(obs, p_E, zenith_sigma_m, horizon_sigma_m, elevation_scale
                                                      / elevation_scale_rad)
 
 
-def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_model_sigma=0.5,
-              tropo_model_sigma=0.05, gate_sigma=None, correct_ionosphere=True,
-              correct_troposphere=True, channel=None, sis_sigma_m=0.0, consider=False,
-              multipath=(0.0, 0.0, 1.0), rate_model_sigmas=(0.0, 0.0)):
+class EpochUpdate(NamedTuple):
+    """What :func:`kf_epoch_update` did with one epoch.
+
+    Attributes:
+        x, P: the updated state and covariance (the inputs when nothing was used).
+        n_used: satellites used (their range and rate).
+        n_excluded: satellites the gates and the fault exclusion left out.
+        nis: NIS y^T S^-1 y of the measurements used (0 when none), dof their number.
+        fault: the epoch's chi-square test failed on the satellites left and no exclusion
+            could clear it (the whole epoch was then left out).
+        used: (n,) the satellites used.
+    """
+
+    x: np.ndarray
+    P: np.ndarray
+    n_used: int
+    n_excluded: int
+    nis: float
+    dof: int
+    fault: bool
+    used: np.ndarray
+
+
+def chi2_quantile(probability: float, dof: float) -> float:
+    """The chi-square quantile of ``probability`` with ``dof`` degrees of freedom."""
+    from scipy.special import chdtri  # deferred: importing lvnav loads no scipy
+
+    return float(chdtri(dof, 1.0 - probability))
+
+
+def _nis(y, S) -> float:
+    return float(y @ np.linalg.solve(S, y)) if y.size else 0.0
+
+
+def fault_exclusion(y, S, n: int, probability: float, keep=None):
+    """Innovation-domain fault detection and exclusion (RAIM-style) of one epoch of n
+    satellites, whose innovations y (2n,: ranges then rates) have the a priori covariance S.
+
+    1. Each measurement's own chi-square (1 dof): a satellite with a range or rate outside it
+       is left out (the gate).
+    2. The epoch's chi-square over the satellites left (2 dof each): when it fails and the
+       geometry allows (redundancy, satellites beyond the four of a fix: >= 1 to detect),
+       the satellite whose removal lowers the NIS the most is excluded while the redundancy
+       left is >= 1 (>= 2 before an exclusion) and the test still fails; a failure that no
+       exclusion clears leaves the whole epoch out (``fault``).
+
+    Returns (keep (n,) bool, fault).
+    """
+    keep = np.ones(n, dtype=bool) if keep is None else keep.copy()
+    gate1 = chi2_quantile(probability, 1)
+    z = y * y / np.diag(S)
+    keep &= ~((z[:n] > gate1) | (z[n:] > gate1) | ~np.isfinite(z[:n]) | ~np.isfinite(z[n:]))
+
+    def epoch_nis(k):
+        rows = np.concatenate([k, k])
+        return _nis(y[rows], S[np.ix_(rows, rows)]), int(rows.sum())
+
+    nis, dof = epoch_nis(keep)
+    while dof and nis > chi2_quantile(probability, dof):
+        redundancy = int(keep.sum()) - 4
+        if redundancy < 1:
+            break  # no redundancy: nothing to test against (the per-measurement gate stays)
+        if redundancy < 2:
+            return np.zeros(n, dtype=bool), True  # detected, not excludable
+        best, best_nis = -1, math.inf
+        for i in np.flatnonzero(keep):
+            trial = keep.copy()
+            trial[i] = False
+            t_nis = epoch_nis(trial)[0]
+            if t_nis < best_nis:
+                best, best_nis = i, t_nis
+        keep[best] = False
+        nis, dof = epoch_nis(keep)
+    return keep, False
+
+
+def kf_update(x, P, obs, **options):
+    """Extended Kalman update with one epoch (:func:`kf_epoch_update`): (x, P, n_used)."""
+    res = kf_epoch_update(x, P, obs, **options)
+    return res.x, res.P, res.n_used
+
+
+def kf_epoch_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02,
+                    iono_model_sigma=0.5, tropo_model_sigma=0.05, gate_sigma=None,
+                    gate_probability=None, correct_ionosphere=True, correct_troposphere=True,
+                    channel=None, sis_sigma_m=0.0, consider=False, multipath=(0.0, 0.0, 1.0),
+                    rate_model_sigmas=(0.0, 0.0)) -> EpochUpdate:
     """Extended Kalman update with the pseudoranges and rates of one epoch (Joseph form).
 
     The 8-state filter (x of 8): the measurement sigmas are ``_sigmas``'s, thermal, URE and
@@ -393,12 +508,14 @@ def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_mod
     those states are consider states: their rows of the gain are zero (Schmidt-Kalman), the
     Joseph form keeps the covariance of that gain's errors.
 
-    Returns (x, P, n_used): with ``gate_sigma``, a measurement whose innovation exceeds
-    gate_sigma times its predicted sigma is rejected (its satellite's range and rate both).
+    Gates: with ``gate_sigma``, a measurement whose innovation exceeds gate_sigma times its
+    predicted sigma is rejected (its satellite's range and rate both); with
+    ``gate_probability``, the chi-square gate of each measurement and of the epoch, with
+    fault exclusion (:func:`fault_exclusion`). Returns an :class:`EpochUpdate`.
     """
     n = len(obs)
     if n == 0:
-        return x, P, 0
+        return EpochUpdate(x, P, 0, 0, 0.0, 0, False, np.zeros(0, dtype=bool))
     x = np.asarray(x, dtype=float)
     m = x.size
     iono, tropo = atmospheric_corrections(obs, x[_P], correct_ionosphere, correct_troposphere)
@@ -428,22 +545,28 @@ def kf_update(x, P, obs, *, ure_sigma_m=1.0, rate_sigma_floor_m_s=0.02, iono_mod
                         np.asarray(obs.pseudorange_rate_m_s) - Pdot_hat])
     r = np.concatenate([s_p, s_d]) ** 2
     keep = np.ones(n, dtype=bool)
-    if gate_sigma is not None:
-        s = np.einsum("ij,jk,ik->i", H, P, H) + r
-        bad = np.abs(y) > gate_sigma * np.sqrt(s)
-        keep = ~(bad[:n] | bad[n:])
-        if not np.any(keep):
-            return x, P, 0
-        rows = np.concatenate([keep, keep])
-        y, H, r = y[rows], H[rows], r[rows]
     S = H @ P @ H.T + np.diag(r)
+    fault = False
+    if gate_sigma is not None:
+        bad = np.abs(y) > gate_sigma * np.sqrt(np.diag(S))
+        keep = ~(bad[:n] | bad[n:])
+    if gate_probability is not None:
+        keep, fault = fault_exclusion(y, S, n, gate_probability, keep)
+    if not np.any(keep):
+        return EpochUpdate(x, P, 0, n, 0.0, 0, fault, keep)
+    if not np.all(keep):
+        rows = np.concatenate([keep, keep])
+        y, H, r, S = y[rows], H[rows], r[rows], S[np.ix_(rows, rows)]
+    nis = _nis(y, S)
     K = np.linalg.solve(S, H @ P).T
     if consider:
         K[N_STATES:] = 0.0
     x_new = x + K @ y
     I_KH = np.eye(m) - K @ H
     P_new = I_KH @ P @ I_KH.T + (K * r) @ K.T
-    return x_new, 0.5 * (P_new + P_new.T), int(keep.sum())
+    n_used = int(keep.sum())
+    return EpochUpdate(x_new, 0.5 * (P_new + P_new.T), n_used, n - n_used, nis, int(y.size),
+                       fault, keep)
 
 
 class GpsPvtFilter:
@@ -505,7 +628,8 @@ class GpsPvtFilter:
                  ure_fade_height_m: float = 300.0, multipath_zenith_sigma_m: float = 0.13,
                  multipath_horizon_sigma_m: float = 0.53,
                  multipath_elevation_scale_deg: float = 10.0, iono_rate_sigma: float = 1.0,
-                 tropo_rate_sigma: float = 0.2):
+                 tropo_rate_sigma: float = 0.2, gate_probability: float | None = None,
+                 health=None):
         """
         Args:
             acceleration_psd_m2_s3: q_a, the white acceleration's PSD per axis, m^2/s^3.
@@ -517,7 +641,13 @@ class GpsPvtFilter:
                 ionosphere (Klobuchar corrects about half of the delay: 0.5) and of the
                 troposphere model (0.05): the prior sigmas of k_I and k_T (the 8-state
                 filter: each modelled delay times its sigma joins the white sigma).
-            gate_sigma: innovation gate (None: no gating).
+            gate_sigma: innovation gate, in sigmas of each measurement (None: none).
+            gate_probability: the chi-square gates of each measurement and of each epoch,
+                with fault exclusion (:func:`fault_exclusion`), and the snapshot RAIM of
+                the least squares that (re)starts the filter (:func:`raim_least_squares`);
+                None: none.
+            health: the health monitor's thresholds (a ``FilterHealthConfig``; None: the
+                defaults): the filter restarts from least squares on a divergence alarm.
             correct_ionosphere, correct_troposphere: apply the broadcast delay models.
             range_bias_channels: signal-in-space bias states, one per receiver channel (12;
                 0: the 8-state filter).
@@ -556,6 +686,9 @@ class GpsPvtFilter:
         self.multipath = (float(multipath_zenith_sigma_m), float(multipath_horizon_sigma_m),
                           math.radians(float(multipath_elevation_scale_deg)))
         self.rate_model_sigmas = (float(iono_rate_sigma), float(tropo_rate_sigma))
+        self.gate_probability = None if gate_probability is None else float(gate_probability)
+        self.monitor = HealthMonitor.from_config(health)
+        self.health = self.monitor.initial()
         self.reset()
 
     @property
@@ -565,9 +698,10 @@ class GpsPvtFilter:
         return N_STATES if c == 0 else _SIS0 + c
 
     def like(self) -> GpsPvtFilter:
-        """A new filter with this one's parameters and no estimate."""
+        """A new filter with this one's parameters, no estimate and a healthy monitor."""
         kf = copy.copy(self)  # the parameters are scalars; reset() gives it its own arrays
         kf.reset()
+        kf.health = kf.monitor.initial()
         return kf
 
     def reset(self):
@@ -579,6 +713,7 @@ class GpsPvtFilter:
         self.t_s = float("nan")
         self.initialized = False
         self.n_used = 0
+        self.n_excluded = 0
         self.dops = _NAN5
 
     def initialize(self, t_s: float, x, P, slot_prn=None):
@@ -656,44 +791,68 @@ class GpsPvtFilter:
                                            / self.ure_fade_height_m)
 
     def update(self, observables) -> int:
-        """Update with one epoch (at the filter's time); returns the satellites used."""
+        """Update with one epoch (at the filter's time), gated (``gate_probability``), and
+        show it to the health monitor; returns the satellites used."""
         channel = self._channels(observables)
-        self.x, self.P, self.n_used = kf_update(
+        res = kf_epoch_update(
             self.x, self.P, observables, ure_sigma_m=self.white_sigma_m(self.x[_P]),
             rate_sigma_floor_m_s=self.rate_sigma_floor_m_s,
             iono_model_sigma=self.iono_model_sigma, tropo_model_sigma=self.tropo_model_sigma,
-            gate_sigma=self.gate_sigma, correct_ionosphere=self.correct_ionosphere,
+            gate_sigma=self.gate_sigma, gate_probability=self.gate_probability,
+            correct_ionosphere=self.correct_ionosphere,
             correct_troposphere=self.correct_troposphere, channel=channel,
             sis_sigma_m=self.sis_sigma_m, consider=self.consider_range_errors,
             multipath=self.multipath, rate_model_sigmas=self.rate_model_sigmas)
-        self.dops = geometry_dops(observables, self.x[_P])
+        self.x, self.P, self.n_used, self.n_excluded = res.x, res.P, res.n_used, res.n_excluded
+        self.monitor.epoch(self.health, observables.t_s, res.nis, res.dof, len(observables),
+                           res.n_used)
+        self.monitor.covariance(self.health, observables.t_s, self.P, self.P[:6, :6])
+        used = observables if res.n_excluded == 0 else observables.subset(res.used)
+        self.dops = geometry_dops(used, self.x[_P])
         return self.n_used
 
+    def _first_fix(self, obs) -> PvtResult:
+        """The least squares that (re)starts the filter, with RAIM when gated."""
+        options = dict(ure_sigma_m=self.ure_sigma_m,
+                       rate_sigma_floor_m_s=self.rate_sigma_floor_m_s,
+                       iono_model_sigma=self.iono_model_sigma,
+                       tropo_model_sigma=self.tropo_model_sigma,
+                       correct_ionosphere=self.correct_ionosphere,
+                       correct_troposphere=self.correct_troposphere)
+        if self.gate_probability is None:
+            return least_squares_pvt(obs, **options), obs
+        result, keep = raim_least_squares(obs, self.gate_probability, **options)
+        return result, obs if keep.all() else obs.subset(keep)
+
     def step(self, observables, a_E=None) -> msg.GpsSolution:
-        """Process one epoch: initialize from least squares, or predict to it and update."""
+        """Process one epoch: initialize from least squares, or predict to it and update. A
+        filter whose monitor raised ``divergence`` (every measurement rejected for epochs on
+        end: its estimate has left the sky's) restarts from this epoch's least squares."""
         obs = observables
+        if self.initialized and int(self.monitor.active(self.health)) & DIVERGENCE:
+            self.reset()
+            self.monitor.reset_window(self.health)
         if not self.initialized:
-            result = least_squares_pvt(obs, ure_sigma_m=self.ure_sigma_m,
-                                       rate_sigma_floor_m_s=self.rate_sigma_floor_m_s,
-                                       iono_model_sigma=self.iono_model_sigma,
-                                       tropo_model_sigma=self.tropo_model_sigma,
-                                       correct_ionosphere=self.correct_ionosphere,
-                                       correct_troposphere=self.correct_troposphere)
+            result, obs_used = self._first_fix(obs)
+            self.n_excluded = len(obs) - len(obs_used)
             if not result.solution.valid:
                 return _invalid(obs, source="gps_kf")
+            obs = obs_used
             if self.range_bias_channels == 0:
                 self.initialize(obs.t_s, state_of(result.solution), result.solution.covariance)
                 self.n_used = len(obs)
+                self.n_excluded = len(observables) - len(obs)
             else:  # the first update from a wide prior about the least-squares point
                 wp, wv = self._WIDE_POSITION_M**2, self._WIDE_VELOCITY_M_S**2
                 P0 = np.diag([wp] * 3 + [wv] * 3 + [wp, wv])
                 self.initialize(obs.t_s, state_of(result.solution), P0)
                 self.update(obs)
+                self.n_excluded += len(observables) - len(obs)
             self.dops = geometry_dops(obs, self.x[_P])
         else:
             self.predict(obs.t_s, a_E)
             self.update(obs)
-        return self.solution(obs)
+        return self.solution(observables)
 
     def solution(self, observables=None) -> msg.GpsSolution:
         """The estimate as a ``GpsSolution`` (its time and GPS time from ``observables``),
@@ -704,21 +863,24 @@ class GpsPvtFilter:
                                     self.x[_B] / C, self.x[_D] / C,
                                     self.P[:N_STATES, :N_STATES], self.dops,
                                     self.n_used, valid=self.initialized and self.n_used >= 4,
-                                    source="gps_kf")
+                                    source="gps_kf", n_excluded=self.n_excluded,
+                                    alarms=int(self.monitor.active(self.health)))
 
 
 # the navigator's discrete state: [t_s, valid (the estimator holds a state), n_satellites,
-# gps_week, gps_seconds, DOPs (5), fix (the last epoch gave a fix), x (n), P (n x n, row
-# major), the range-bias channels' PRNs (c)]
+# gps_week, gps_seconds, DOPs (5), fix (the last epoch gave a fix), satellites excluded, x (n),
+# P (n x n, row major), the range-bias channels' PRNs (c), the health monitor's vector (h)]
 _S_T, _S_VALID, _S_N, _S_WEEK, _S_SECONDS = 0, 1, 2, 3, 4
 _S_DOPS = slice(5, 10)
 _S_FIX = 10
-_S_X0 = 11
+_S_EXCLUDED = 11
+_S_X0 = 12
 
 
-def navigator_state_size(n_states: int = N_STATES, channels: int = 0) -> int:
+def navigator_state_size(n_states: int = N_STATES, channels: int = 0,
+                         health_size: int = 0) -> int:
     """The size of a :class:`GpsNavigator`'s discrete state for an n-state estimator."""
-    return _S_X0 + n_states + n_states * n_states + channels
+    return _S_X0 + n_states + n_states * n_states + channels + health_size
 
 
 class GpsNavigator(LeafSystem):
@@ -782,10 +944,12 @@ class GpsNavigator(LeafSystem):
                         correct_troposphere=correct_troposphere)
         kf = mode == "kf"
         self._n = self._template.n_states if kf else N_STATES
-        x0 = np.zeros(navigator_state_size(self._n,
-                                           self._template.range_bias_channels if kf else 0))
+        self._c = self._template.range_bias_channels if kf else 0
+        monitor = self._template.monitor
+        x0 = np.zeros(navigator_state_size(self._n, self._c, monitor.size))
         x0[_S_T] = np.nan
         x0[_S_DOPS] = np.nan
+        x0[-monitor.size:] = monitor.initial()
         self._obs = self.DeclareAbstractInputPort(
             "observables", AbstractValue.Make(msg.GPS_OBSERVABLES_NONE))
         self._state = self.DeclareDiscreteState(x0)
@@ -803,19 +967,26 @@ class GpsNavigator(LeafSystem):
         if s[_S_VALID] > 0.5:
             x, P, slots = self._unpack(s)
             kf.initialize(s[_S_T], x, P, slots)
+        kf.health = s[self._health].copy()
         return kf
+
+    @property
+    def _health(self) -> slice:
+        n = self._n
+        start = _S_X0 + n + n * n + self._c
+        return slice(start, start + self._template.monitor.size)
 
     def _unpack(self, s):
         n = self._n
         x = s[_S_X0:_S_X0 + n]
         P = s[_S_X0 + n:_S_X0 + n + n * n].reshape(n, n)
-        return x, P, s[_S_X0 + n + n * n:].astype(int)
+        return x, P, s[_S_X0 + n + n * n:self._health.start].astype(int)
 
     def _pack(self, s, x, P, slots=()):
         n = self._n
         s[_S_X0:_S_X0 + n] = x
         s[_S_X0 + n:_S_X0 + n + n * n] = np.asarray(P).reshape(-1)
-        s[_S_X0 + n + n * n:] = slots
+        s[_S_X0 + n + n * n:self._health.start] = slots
 
     def _update(self, context, discrete_state):
         obs = self._obs.Eval(context)
@@ -836,13 +1007,16 @@ class GpsNavigator(LeafSystem):
         s[_S_N] = sol.n_satellites
         s[_S_DOPS] = (sol.gdop, sol.pdop, sol.hdop, sol.vdop, sol.tdop)
         s[_S_FIX] = 1.0 if sol.valid else 0.0
+        s[_S_EXCLUDED] = sol.n_excluded
+        if self._mode == "kf":
+            s[self._health] = kf.health
         if held:
             s[_S_VALID] = 1.0
             if self._mode == "kf":
                 self._pack(s, kf.x, kf.P, kf.slot_prn)
             else:
                 self._pack(s, state_of(sol), sol.covariance)
-        elif self._mode == "ls":
+        else:  # no fix (ls), or a filter that restarted and has no fix to start from yet
             s[_S_VALID] = 0.0
         discrete_state.get_mutable_vector(self._state).SetFromVector(s)
         return EventStatus.Succeeded()
@@ -856,7 +1030,8 @@ class GpsNavigator(LeafSystem):
         output.set_value(msg.GpsSolution.make(
             s[_S_T], int(s[_S_WEEK]), s[_S_SECONDS], x[_P], x[_V], x[_B] / C, x[_D] / C,
             P[:N_STATES, :N_STATES], s[_S_DOPS], int(s[_S_N]), valid=bool(s[_S_FIX] > 0.5),
-            source="gps_" + self._mode))
+            source="gps_" + self._mode, n_excluded=int(s[_S_EXCLUDED]),
+            alarms=int(self._template.monitor.active(s[self._health]))))
 
 
 __all__ = [

@@ -22,6 +22,8 @@ GPS_STATUS = msg.VectorLayout(
         ("n_satellites", 1, "1"),  # satellites the solution used
         ("pdop", 1, "1"),
         ("valid", 1, "1"),
+        ("n_excluded", 1, "1"),  # satellites the receiver's gate or fault exclusion left out
+        ("alarms", 1, "1"),  # its filter's health alarms active (filter_health.ALARMS bits)
     ],
 )
 """The receiver's solution status, for logs: the `GpsSolutionInL` `gps_status` port."""
@@ -69,7 +71,8 @@ class GpsSolutionInL(LeafSystem):
         gps_solution: the ``GpsNavigator``'s ``GpsSolution`` (E).
         nav_solution: ``NavSolution`` in L (:func:`gps_solution_in_L`), valid at the solution's
             time; ``valid`` False before the first fix.
-        gps_status: ``GPS_STATUS`` (time, satellites used, PDOP, valid).
+        gps_status: ``GPS_STATUS`` (time, satellites used, PDOP, valid, satellites excluded,
+            the health alarms).
 
     Both outputs are direct feedthrough of the input; the input is computed from the
     navigator's state, so nothing loops.
@@ -96,4 +99,5 @@ class GpsSolutionInL(LeafSystem):
     def _calc_status(self, context, output):
         sol = self._in.Eval(context)
         output.SetFromVector([sol.t_s, float(sol.n_satellites), sol.pdop,
-                              1.0 if sol.valid else 0.0])
+                              1.0 if sol.valid else 0.0, float(sol.n_excluded),
+                              float(sol.alarms)])

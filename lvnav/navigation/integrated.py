@@ -29,6 +29,7 @@ from lvnav import messages as msg
 from lvnav.frames import LaunchFrame
 from lvnav.models.grades import AccelerometerGrade, GyroGrade
 from lvnav.navigation import ekf
+from lvnav.navigation.filter_health import ALARMS
 from lvnav.navigation.integration_filter import SCHEMES, IntegrationFilter
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import StrapdownMechanization
@@ -48,6 +49,9 @@ FILTER_STATUS = msg.VectorLayout(
         ("clock_drift_m_s", 1, "m/s"),  # its rate times c
         ("nis_sum", 1, "1"),  # sum of the NIS of the accepted measurements so far
         ("nis_dof", 1, "1"),  # their degrees of freedom: nis_sum / nis_dof ~ 1 if consistent
+        ("aided_s", 1, "s"),  # GPS periods of the epochs with a measurement accepted, total
+        ("alarms", 1, "1"),  # the health alarms active (bit k: filter_health.ALARMS[k])
+        *((f"t_alarm_{name}", 1, "s") for name in ALARMS),  # each first raised (inf: never)
     ],
 )
 """The filter's status for logs: the ``filter_status`` port of an :class:`IntegratedNavigator`
@@ -115,6 +119,9 @@ class IntegratedNavigator(LeafSystem):
     - tropo_mask_deg, tropo_mask_height_m: tight: below this estimated height the mask is at
       least tropo_mask_deg (the low rays of the troposphere, where the mapping functions
       part; -90, 0: none);
+    - health: every scheme: the thresholds of the filter's health monitor
+      (:class:`lvnav.navigation.filter_config.FilterHealthConfig`,
+      :mod:`lvnav.navigation.filter_health`), whose alarms ``filter_status`` reports;
     The defaults are the designed values of the scenario's ``filter`` section
     (:class:`lvnav.navigation.filter_config.FilterConfig`, whose comments in
     ``scenarios/vv01_lares.yaml`` give each one's reasoning); the neutral values switch each
@@ -261,6 +268,10 @@ class IntegratedNavigator(LeafSystem):
         out[12:14] = scheme.clock(st)
         out[14] = st.nis_sum
         out[15] = st.nis_dof
+        out[16] = st.aided_s
+        monitor = self._filter.monitor
+        out[17] = monitor.active(st.health)
+        out[18:18 + len(ALARMS)] = monitor.first_times(st.health)
         output.SetFromVector(out)
 
 

@@ -78,6 +78,8 @@ from lvnav.frames import LaunchFrame
 from lvnav.models.gnss.geometry import elevation_sines
 from lvnav.models.processes import gauss_markov_step
 from lvnav.navigation import ekf
+from lvnav.navigation.filter_config import FilterHealthConfig
+from lvnav.navigation.filter_health import HealthMonitor
 from lvnav.navigation.gps_pvt import atmospheric_corrections, atmospheric_rates
 from lvnav.navigation.onboard_model import OnboardModel
 from lvnav.navigation.strapdown import samples_per_cycle, translational_step_xyz
@@ -96,8 +98,9 @@ INS_FIELDS = (
 """The INS solution's fields of an integrated navigator's state (every mechanization)."""
 
 
-def filter_fields(n_states: int) -> tuple:
-    """The filter's own fields of the state, for an error state of n_states."""
+def filter_fields(n_states: int, health_size: int) -> tuple:
+    """The filter's own fields of the state, for an error state of n_states and a health
+    monitor's vector of health_size."""
     return (
         ("b_a_B", 3, "m/s^2"),  # accelerometer bias estimate fed back so far
         ("b_g_B", 3, "rad/s"),  # gyro bias estimate fed back so far
@@ -118,6 +121,8 @@ def filter_fields(n_states: int) -> tuple:
         ("nis_last", 1, "1"),  # NIS of the last update (tight: mean of its scalar NIS)
         ("nis_sum", 1, "1"),  # sum of the NIS of the accepted measurements (block, per update)
         ("nis_dof", 1, "1"),  # and of their degrees of freedom
+        ("aided_s", 1, "s"),  # the GPS periods of the epochs with a measurement accepted
+        ("health", health_size, "1"),  # the filter's health monitor (filter_health.py)
     )
 
 
@@ -230,6 +235,8 @@ class Uncoupled(Scheme):
         st.dW_reset_L = 0.0
         st.P_2nd = 0.0
         st.n_used += 1.0
+        filt.aided(st)
+        filt.monitor.epoch(st.health, t, st.nis_last, 6.0, 1, 1)
 
     def output_covariance(self, st, P_pv):
         return P_pv + st.P_2nd.reshape(6, 6)
@@ -577,6 +584,9 @@ class Tight(Scheme):
         return channel
 
 
+DEFAULT_HEALTH = FilterHealthConfig()
+"""The health monitor's thresholds by default (a scenario's ``filter.health``)."""
+
 SCHEME_TYPES = {s.name: s for s in (Uncoupled, Loose, LooseAggressive, Tight)}
 SCHEMES = tuple(SCHEME_TYPES)
 """The integration schemes."""
@@ -625,7 +635,8 @@ class IntegrationFilter:
                  fix_bias_sigma_m: float | None = None,
                  fix_bias_time_s: float = 400.0, fix_white_fraction: float = 0.37,
                  g_sensitivity_sigma: float = 0.0, accel_gain_time_s: float | None = 5.0,
-                 gain_bias_kick: bool = True):
+                 gain_bias_kick: bool = True,
+                 health: FilterHealthConfig = DEFAULT_HEALTH):
         if scheme not in SCHEME_TYPES:
             raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
         if not period_s > 0.0:
@@ -675,13 +686,16 @@ class IntegrationFilter:
         self.aug_sigma = np.array(augmented.sigma, dtype=float)
         self.n = self.n_core + augmented.size
         self.gate = float(gate_probability)
+        self.gps_period_s = float(gps_period_s)
+        self.monitor = HealthMonitor.from_config(health)
         self._r_loose = float(loose_r_factor)
         sp, sv = default_fix_sigmas
         self._R_default = np.diag([sp**2] * 3 + [sv**2] * 3)
         self._P0 = self._full_covariance(P0, sigma_clock0_m, sigma_clock_drift0_m_s)
         self.layout = msg.VectorLayout(
             "IntegratedNavigatorState",
-            list(INS_FIELDS) + list(mechanization.fields) + list(filter_fields(self.n))
+            list(INS_FIELDS) + list(mechanization.fields)
+            + list(filter_fields(self.n, self.monitor.size))
             + list(self.scheme.fields()))
         self.State = self.layout.typed({"P": (self.n, self.n)})
 
@@ -721,6 +735,7 @@ class IntegrationFilter:
         st.q_cov_LB = q0
         st.t_gps = -math.inf
         st.nis_last = math.nan
+        st.health = self.monitor.initial()
         self.scheme.initialize(self, st)
         self.mechanization.initialize(st, t0_s, p0_L, v0_L)
         return st
@@ -819,6 +834,7 @@ class IntegrationFilter:
         st.x = x
         st.P = P
         self.scheme.after_propagation(self, st, t, t_cov, dt, W, Sg, x, P, pseudo)
+        self.monitor.covariance(st.health, t, st.P, self.covariance_L(st))
         st.t_cov = t
         st.n_cov = 0.0
         st.dW_cov_L = 0.0
@@ -841,18 +857,26 @@ class IntegrationFilter:
         st.x = x
 
     def record(self, st, res: ekf.UpdateResult) -> None:
-        """Count an update's accepted and rejected measurements and accumulate the block NIS
-        y^T S^-1 y of the accepted ones."""
+        """Count an epoch's accepted and rejected measurements, accumulate the block NIS
+        y^T S^-1 y of the accepted ones, and show the epoch to the health monitor."""
         st.n_used += res.n_accepted
         st.n_rejected += res.n_rejected
         keep = ~res.rejected if res.rejected.size == res.innovation.size else (
             np.repeat(~res.rejected, res.innovation.size // res.rejected.size))
-        if not np.any(keep):
-            return
-        y = res.innovation[keep]
-        S = res.S[np.ix_(keep, keep)]
-        st.nis_sum += float(y @ np.linalg.solve(S, y))
-        st.nis_dof += float(y.size)
+        nis = 0.0
+        if np.any(keep):
+            y = res.innovation[keep]
+            S = res.S[np.ix_(keep, keep)]
+            nis = float(y @ np.linalg.solve(S, y))
+            st.nis_sum += nis
+            st.nis_dof += float(y.size)
+            self.aided(st)
+        self.monitor.epoch(st.health, st.t, nis, float(np.count_nonzero(keep)),
+                           res.n_accepted + res.n_rejected, res.n_accepted)
+
+    def aided(self, st) -> None:
+        """An epoch with a measurement accepted: one GPS period of aiding."""
+        st.aided_s += self.gps_period_s
 
     # -- what the navigator publishes -----------------------------------------------------
 

@@ -368,6 +368,9 @@ DIMENSIONLESS = {
     ("GpsReceiverFilterConfig", "iono_rate_sigma"),
     ("GpsReceiverFilterConfig", "tropo_rate_sigma"),
     ("GpsReceiverFilterConfig", "tropo_model_sigma"),
+    ("GpsReceiverFilterConfig", "gate_probability"),
+    ("FilterHealthConfig", "min_aided_fraction"),
+    ("FilterHealthConfig", "nis_probability"),
 }
 
 
