@@ -24,15 +24,18 @@ from scipy.stats import chi2
 from lvnav import messages as msg
 from lvnav.frames import R_EN_enu, geodetic_to_ecef
 from lvnav.models.gnss import dilution_of_precision, read_navigation_file
+from lvnav.navigation.filter_config import GpsReceiverFilterConfig
 from lvnav.navigation.gps_pvt import (
     SIS_SIGMA_M,
     GpsNavigator,
     GpsPvtFilter,
     atmospheric_rates,
+    fault_exclusion,
     geometry_dops,
     kf_update,
     least_squares_pvt,
     multipath_sigma_m,
+    raim_least_squares,
     state_of,
 )
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas
@@ -434,3 +437,90 @@ def test_airframe_multipath_follows_do229_and_enters_as_a_white_range_error(cons
     np.testing.assert_allclose(with_mp[1], white[1], rtol=1e-10, atol=1e-12)
     plain = kf_update(x, P, obs, ure_sigma_m=0.4, channel=ch)
     assert np.trace(plain[1][:6, :6]) < np.trace(with_mp[1][:6, :6])
+
+
+# --- the receiver's gate: chi-square per measurement and per epoch, fault exclusion ----------
+
+
+def _stepped(obs, prn, step_m):
+    """The epoch with step_m added to satellite prn's pseudorange."""
+    return obs.subset(np.ones(len(obs), dtype=bool),
+                      np.asarray(obs.pseudorange_m) + step_m * (np.asarray(obs.prn) == prn))
+
+
+def _fly_receiver(kf, epochs, p, fault=range(5, 10), step_m=1.0e6):
+    """Step the filter through the epochs with a pseudorange step on the lowest PRN over the
+    fault's epochs: (position NEES, satellites excluded) per epoch."""
+    prn = int(np.min(epochs[0][0].prn))
+    nees, excluded = [], []
+    for k, (obs, _) in enumerate(epochs):
+        sol = kf.step(_stepped(obs, prn, step_m) if k in fault else obs)
+        e = sol.p_E - p[k]
+        nees.append(float(e @ np.linalg.solve(sol.covariance[:3, :3], e)))
+        excluded.append(sol.n_excluded)
+    return np.array(nees), excluded
+
+
+def test_the_configured_receiver_excludes_a_1e6_m_pseudorange_step(constellation):
+    """Issue 18 (7): a 1e6 m step on one satellite's pseudorange passed the receiver's filter
+    (no gate: NEES about 1e11, and 1e5 m of error long after the step). Reference: the
+    chi-square of the satellite's own innovation (0.9999, 1 dof: 3.9 sigma; the step is 1e5
+    sigma): with the scenario's receiver filter the satellite is left out at each faulted
+    epoch and the fix's position NEES stays under the 0.9999 quantile of 3 dof (21.1) before,
+    during and after; the same filter ungated takes the step."""
+    v = np.array([120.0, -80.0, 40.0])
+    _, p, epochs = _constant_velocity(constellation, 15, v)
+    gated = GpsPvtFilter(**dataclasses.asdict(GpsReceiverFilterConfig()))
+    nees, excluded = _fly_receiver(gated, epochs, p)
+    assert np.all(nees < chi2.ppf(0.9999, 3)), nees
+    assert excluded == [0] * 5 + [1] * 5 + [0] * 5
+    assert gated.monitor.active(gated.health) == 0.0  # no alarm: the fault was excluded
+    ungated = GpsPvtFilter(**{**dataclasses.asdict(GpsReceiverFilterConfig()),
+                              "gate_probability": None})
+    assert np.max(_fly_receiver(ungated, epochs, p)[0]) > 1e6
+
+
+def _innovations(n, big, others=1.5):
+    """Innovations of n satellites (ranges, then rates) of unit covariance: satellite 0's
+    range and rate at ``big`` sigma, the others at ``others``."""
+    y = np.full(2 * n, others)
+    y[[0, n]] = big
+    return y, np.eye(2 * n)
+
+
+def test_fault_exclusion_follows_the_redundancy():
+    """Reference: the chi-square quantiles. Satellite 0's range and rate each just inside the
+    single-measurement gate (0.98 of its 3.9 sigma), the others at 1.5 sigma: the epoch's
+    NIS fails its test with 7, 5 or 4 satellites; with redundancy 3 (7 satellites) satellite
+    0 alone is excluded (the rest, 27 for 12 dof, pass); with redundancy 1 (5) the fault is
+    detected but not excludable (the whole epoch out); with none (4) nothing can be tested
+    beyond the single gate. A step beyond the single gate is left out at any redundancy."""
+    big = 0.98 * math.sqrt(chi2.ppf(0.9999, 1))
+    keep, fault = fault_exclusion(*_innovations(7, big), 7, 0.9999)
+    assert keep.tolist() == [False] + [True] * 6 and not fault
+    keep, fault = fault_exclusion(*_innovations(5, big), 5, 0.9999)
+    assert not keep.any() and fault
+    keep, fault = fault_exclusion(*_innovations(4, big), 4, 0.9999)
+    assert keep.all() and not fault
+    keep, fault = fault_exclusion(*_innovations(4, 1e5), 4, 0.9999)
+    assert keep.tolist() == [False, True, True, True] and not fault
+    keep, fault = fault_exclusion(*_innovations(7, 1.0, others=1.0), 7, 0.9999)
+    assert keep.all() and not fault  # a consistent epoch keeps every satellite
+
+
+def test_raim_least_squares_excludes_a_stepped_satellite(constellation):
+    """Reference: the true position of a noise-only epoch. A 300 m step on one of 8 or more
+    satellites moves the plain least squares by tens of metres; the snapshot RAIM of the
+    filter's start excludes that satellite and the fix is back within a few metres."""
+    v = np.array([120.0, -80.0, 40.0])
+    _, p, epochs = _constant_velocity(constellation, 1, v)
+    obs = epochs[0][0]
+    assert len(obs) >= 8
+    prn = int(np.min(obs.prn))
+    bad = _stepped(obs, prn, 300.0)
+    options = dict(ure_sigma_m=0.5, correct_ionosphere=False, correct_troposphere=False)
+    plain = least_squares_pvt(bad, **options).solution
+    assert np.linalg.norm(plain.p_E - p[0]) > 20.0
+    result, keep = raim_least_squares(bad, 0.9999, **options)
+    assert keep.tolist() == list(np.asarray(obs.prn) != prn)
+    assert np.linalg.norm(result.solution.p_E - p[0]) < 5.0
