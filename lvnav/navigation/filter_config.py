@@ -58,8 +58,8 @@ class FilterHealthConfig:
         nis_window_epochs: the NIS test's sliding window, epochs with accepted measurements.
         nis_probability: the two-sided probability of the window NIS's chi-square bounds.
         max_position_sigma_m, max_velocity_sigma_m_s: the covariance's ceilings per axis.
-        divergence_epochs: epochs in a row with every measurement rejected (or the epoch's
-            own NIS above its bound) that raise the divergence alarm.
+        divergence_epochs: epochs in a row with every measurement rejected that raise the
+            divergence alarm.
         nis_low_alarm: test the window NIS's low bound too (a pessimistic filter; off: the
             receiver's filter is pessimistic on the pad by design).
     """

@@ -17,9 +17,10 @@ its state and feeds it what the filter itself sees, never the truth:
   position or velocity sigma above its ceiling (``max_position_sigma_m``,
   ``max_velocity_sigma_m_s``, per axis): the filter no longer knows where it is.
 - ``divergence``: ``divergence_epochs`` epochs in a row whose measurements were all rejected
-  by the gate or whose own NIS was above its bound (the high bound of the epoch's degrees of
-  freedom): the filter and its measurements have parted, and the gate keeps it from ever
-  coming back.
+  by the gate: the filter and its measurements have parted, and the gate keeps it from ever
+  coming back. Epochs used despite a high NIS do not count: a filter whose error models are
+  too optimistic (the real ionosphere above the vehicle, say) raises ``nis_high``, and
+  restarting it would throw its converged states away for the same models.
 
 The monitor only reports (its ``active`` bit mask and the time each alarm was first raised);
 what a filter does about an alarm is its own (the receiver restarts on ``divergence``).
@@ -135,7 +136,7 @@ class HealthMonitor:
                 mask |= NIS_HIGH
             elif total < low and self.nis_low_alarm:
                 mask |= NIS_LOW
-        bad = accepted == 0 or nis > self.nis_bounds(dof)[1]
+        bad = accepted == 0
         h[self._run] = h[self._run] + 1.0 if bad else 0.0
         if h[self._run] >= self.divergence_epochs:
             mask |= DIVERGENCE

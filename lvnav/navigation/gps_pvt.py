@@ -442,16 +442,23 @@ def _nis(y, S) -> float:
 
 
 def fault_exclusion(y, S, n: int, probability: float, keep=None):
-    """Innovation-domain fault detection and exclusion (RAIM-style) of one epoch of n
-    satellites, whose innovations y (2n,: ranges then rates) have the a priori covariance S.
+    """Innovation-domain fault detection and exclusion (RAIM-style, one fault at a time) of
+    one epoch of n satellites, whose innovations y (2n,: ranges then rates) have the a priori
+    covariance S.
 
     1. Each measurement's own chi-square (1 dof): a satellite with a range or rate outside it
        is left out (the gate).
-    2. The epoch's chi-square over the satellites left (2 dof each): when it fails and the
-       geometry allows (redundancy, satellites beyond the four of a fix: >= 1 to detect),
-       the satellite whose removal lowers the NIS the most is excluded while the redundancy
-       left is >= 1 (>= 2 before an exclusion) and the test still fails; a failure that no
-       exclusion clears leaves the whole epoch out (``fault``).
+    2. The epoch's chi-square over the satellites left (2 dof each), when the geometry allows
+       (redundancy, satellites beyond the four of a fix, >= 1). When it fails:
+       - with redundancy >= 2, the one satellite whose removal lowers the NIS the most is
+         excluded if that clears the test (a single fault, identified); if no single
+         exclusion clears it, the misfit is spread over the sky (the filter's error models,
+         not one satellite): nothing more is excluded and the epoch is used, ``fault`` set;
+       - with redundancy 1 the fault is detected but cannot be identified: the whole epoch
+         is left out (``fault``).
+       Excluding satellites one after another until the test passes would, when the misfit
+       is the models' (the ionosphere above the vehicle, say), strip the sky epoch after
+       epoch down to a fix of five satellites, each chosen for agreeing with the others.
 
     Returns (keep (n,) bool, fault).
     """
@@ -465,22 +472,22 @@ def fault_exclusion(y, S, n: int, probability: float, keep=None):
         return _nis(y[rows], S[np.ix_(rows, rows)]), int(rows.sum())
 
     nis, dof = epoch_nis(keep)
-    while dof and nis > chi2_quantile(probability, dof):
-        redundancy = int(keep.sum()) - 4
-        if redundancy < 1:
-            break  # no redundancy: nothing to test against (the per-measurement gate stays)
-        if redundancy < 2:
-            return np.zeros(n, dtype=bool), True  # detected, not excludable
-        best, best_nis = -1, math.inf
-        for i in np.flatnonzero(keep):
-            trial = keep.copy()
-            trial[i] = False
-            t_nis = epoch_nis(trial)[0]
-            if t_nis < best_nis:
-                best, best_nis = i, t_nis
+    redundancy = int(keep.sum()) - 4
+    if not dof or redundancy < 1 or nis <= chi2_quantile(probability, dof):
+        return keep, False
+    if redundancy < 2:
+        return np.zeros(n, dtype=bool), True  # detected, not identifiable
+    best, best_nis = -1, math.inf
+    for i in np.flatnonzero(keep):
+        trial = keep.copy()
+        trial[i] = False
+        t_nis = epoch_nis(trial)[0]
+        if t_nis < best_nis:
+            best, best_nis = i, t_nis
+    if best_nis <= chi2_quantile(probability, dof - 2):
         keep[best] = False
-        nis, dof = epoch_nis(keep)
-    return keep, False
+        return keep, False
+    return keep, True
 
 
 def kf_update(x, P, obs, **options):

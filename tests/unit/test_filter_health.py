@@ -89,14 +89,16 @@ def test_the_covariance_bounds():
     assert math.isinf(m.first_times(h)[ALARMS.index("divergence")])
 
 
-def test_divergence_after_a_run_of_inconsistent_epochs():
-    """An epoch whose own NIS is above its bound (chi2.ppf(0.9995, 10) = 29.6) counts as a
-    bad epoch too: five in a row raise divergence; one such epoch in the window raises
-    nis_high only."""
+def test_inconsistent_epochs_raise_nis_high_not_divergence():
+    """Epochs used with a NIS far above its bound (40 on 10 dof, chi2.ppf(0.9995, 10) = 29.6)
+    raise nis_high, however many in a row, never divergence: a filter whose models are too
+    optimistic is not one that has parted from its measurements; an epoch whose measurements
+    are all rejected counts towards divergence."""
     m = HealthMonitor(divergence_epochs=5)
     h = m.initial()
     _feed(m, h, 10, 10.0)
-    _feed(m, h, 4, 40.0, t0=10.0)
+    _feed(m, h, 20, 40.0, t0=10.0)
     assert alarm_names(m.active(h)) == ["nis_high"]
-    m.epoch(h, 14.0, 40.0, 10.0, 5, 5)
-    assert alarm_names(m.active(h)) == ["nis_high", "divergence"]
+    for k in range(5):
+        m.epoch(h, 30.0 + k, 0.0, 0.0, 5, 0)
+    assert "divergence" in alarm_names(m.active(h))
