@@ -27,11 +27,24 @@ hold its threads) and is unsafe; ``forkserver`` forks from a server that preload
 which imports pydrake too, and saved only about 0.3 s of worker start-up per campaign when
 measured (2 workers, 20 short runs: spawn 2.9-3.5 s, forkserver 2.8-3.1 s), nothing against a
 run. ``spawn`` also starts fresh interpreters like Dask's workers and exists on every platform.
+
+The local pool is :class:`WorkerPool`, not ``concurrent.futures.ProcessPoolExecutor``, for the
+faults a long campaign meets: a worker that dies (the OOM killer, ``kill -9``) loses only the run
+it was doing, which the campaign runs once more (a seed that kills its worker twice is recorded
+as failed with the reason), where a ``ProcessPoolExecutor`` breaks as a whole and loses every run
+in flight; the workers end with the campaign's process however it ends (``SIGKILL`` included),
+where a ``ProcessPoolExecutor``'s outlive it; and Ctrl-C (or ``SIGTERM``, see :mod:`lvnav.cli`)
+ends the campaign at once: its workers are killed, the runs they were doing are lost and run
+again on resume, every finished run is kept.
 """
 
 from __future__ import annotations
 
+import collections
+import contextlib
 import copy
+import ctypes
+import dataclasses
 import importlib
 import json
 import multiprocessing
@@ -39,24 +52,34 @@ import os
 import pickle
 import queue
 import re
+import signal
+import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 from dataclasses import dataclass, field
+from multiprocessing.connection import wait as wait_for
 from pathlib import Path
 
 import numpy as np
-import yaml
+from scipy.stats import chi2
 
+# What the summary after the runs needs is imported here, before any run: a checkout edited (or
+# updated) while a long campaign runs must not fail its summary with an ImportError.
+from lvnav.analysis.consistency import campaign_tests
 from lvnav.results import write_json, write_text
-from lvnav.scenario import Scenario, to_yaml
+from lvnav.scenario import Scenario, ScenarioError, load_scenario_text, to_yaml
+from lvnav.simulation import consistency_series, nees_check, run, summary
 
 START_METHOD = "spawn"  # of the default pool's workers: see the module docstring
 RUNS_FOLDER = "runs"
 SCENARIO_FILE = "scenario.yaml"
 CAMPAIGN_FILE = "campaign.json"
 _RUN_FILE = re.compile(r"^seed_(\d+)(\.failed)?\.json$")
+_TEMPORARY = re.compile(r"^\.(seed_\d+(\.failed)?\.json|campaign\.json|scenario\.yaml)\..+\.tmp$")
+"""The temporary files of :func:`lvnav.results.atomic_path` that a killed campaign can leave."""
 
 Reducer = Callable[[object], dict]
 Field = Callable[[dict], float]
@@ -74,8 +97,6 @@ class CampaignError(ValueError):
 
 def default_reducer(result) -> dict:
     """The run's summary (:func:`lvnav.simulation.summary`), what ``lvnav run`` writes."""
-    from lvnav.simulation import summary
-
     return summary(result)
 
 
@@ -121,8 +142,6 @@ def run_one(scenario: Scenario, seed: int, reducer: Reducer = default_reducer) -
         reducer (:func:`lvnav.simulation.consistency_series`: the NEES every second and the NIS
         per GPS epoch over the ascent, as lists).
     """
-    from lvnav.simulation import consistency_series, run
-
     wall0 = time.perf_counter()
     s = copy.deepcopy(scenario)
     s.seed = int(seed)
@@ -146,6 +165,13 @@ def _task(scenario: Scenario, seed: int, reducer: Reducer) -> dict:
         return {"seed": int(seed), "reducer": reducer_name(reducer), "status": "failed",
                 "wall_time_s": time.perf_counter() - wall0,
                 "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
+
+
+def _killed_twice(seed: int, reducer: str, first: str, second: str, wall_time_s: float) -> dict:
+    """The failure record of a seed whose run killed its worker twice (say, out of memory)."""
+    why = f"{first} twice" if first == second else f"{first}, then {second}"
+    return {"seed": int(seed), "reducer": reducer, "status": "failed",
+            "wall_time_s": wall_time_s, "error": why, "traceback": ""}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -266,6 +292,15 @@ def run_path(folder: str | Path, seed: int, failed: bool = False) -> Path:
     return Path(folder) / RUNS_FOLDER / f"seed_{seed:06d}{suffix}"
 
 
+def seeds_on_disk(folder: str | Path) -> list[int]:
+    """The seeds whose run finished in ``folder`` (a ``runs/seed_XXXXXX.json``), by name only."""
+    runs = Path(folder) / RUNS_FOLDER
+    if not runs.is_dir():
+        return []
+    return sorted(int(m.group(1)) for m in map(_RUN_FILE.match, os.listdir(runs))
+                  if m is not None and not m.group(2))
+
+
 def _read_runs(folder: Path) -> tuple[dict[int, dict], dict[int, dict]]:
     """The run records on disk: ``(done, failed)`` by seed; a seed that is done is not failed."""
     done: dict[int, dict] = {}
@@ -290,10 +325,32 @@ def _read_runs(folder: Path) -> tuple[dict[int, dict], dict[int, dict]]:
     return done, failed
 
 
-def _scenario_key(scenario_yaml: str) -> dict:
-    data = yaml.safe_load(scenario_yaml) or {}
-    data.pop("seed", None)  # every run replaces it
-    return data
+def _check_same_scenario(scenario_file: Path, scenario: Scenario) -> None:
+    """Refuse a folder whose campaign is of another scenario than ``scenario``, the seed aside
+    (every run replaces it). The two are compared as loaded, not as text, so that a field the
+    schema gained since the folder was written (absent from its ``scenario.yaml``, and at its
+    default) does not stop the campaign from resuming; the folder's file is left as it is."""
+    try:
+        text = scenario_file.read_text(encoding="utf-8")
+        held = load_scenario_text(text, str(scenario_file))
+    except (OSError, UnicodeDecodeError) as e:
+        raise CampaignError(f"{scenario_file}: cannot read the campaign's scenario ({e})") from None
+    except ScenarioError as e:
+        raise CampaignError(f"{scenario_file.parent}: the campaign's scenario no longer loads "
+                            f"({e}); choose another folder") from None
+    if dataclasses.replace(held, seed=0) != dataclasses.replace(scenario, seed=0):
+        raise CampaignError(f"{scenario_file.parent}: holds a campaign of another scenario (its "
+                            f"{SCENARIO_FILE} differs); choose another folder")
+
+
+def _remove_temporaries(folder: Path) -> None:
+    """Remove what a campaign killed while writing a file left (never a record: a record is
+    renamed into place whole); one campaign at a time writes to a folder."""
+    for where in (folder, folder / RUNS_FOLDER):
+        for name in os.listdir(where):
+            if _TEMPORARY.match(name):
+                with contextlib.suppress(FileNotFoundError):
+                    (where / name).unlink()
 
 
 def _check_seeds(seeds: Iterable[int]) -> list[int]:
@@ -365,8 +422,6 @@ def ensemble_tests(results: Iterable[dict]) -> dict:
     the run records that carry a ``series`` (:func:`lvnav.simulation.consistency_series`):
     ``{"nees_position", "nees_velocity", "nis"}`` :class:`~lvnav.analysis.consistency.
     EnsembleTest`, each present when some run has it."""
-    from lvnav.analysis.consistency import campaign_tests
-
     return campaign_tests([r["series"] for r in results if r.get("series")])
 
 
@@ -392,10 +447,6 @@ def consistency(stats: dict, results: Iterable[dict] = ()) -> dict | None:
       runs (Bar-Shalom et al., section 5.4.2, the time-average NIS; the gate's rejections
       bias it low).
     """
-    from scipy.stats import chi2
-
-    from lvnav.simulation import nees_check
-
     results = list(results)
     out: dict = {}
     with_series = [r for r in results if r.get("series")]
@@ -459,10 +510,267 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def process_pool(workers: int) -> ProcessPoolExecutor:
-    """The default engine: a local pool of ``workers`` processes started with ``spawn``."""
-    return ProcessPoolExecutor(max_workers=workers,
-                               mp_context=multiprocessing.get_context(START_METHOD))
+class WorkerLost(RuntimeError):
+    """A task whose worker process ended before it answered; ``reason`` says how ("worker
+    killed by signal 9", "worker exited with status 1")."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
+def _death(exitcode: int | None) -> str:
+    if exitcode is not None and exitcode < 0:
+        return f"worker killed by signal {-exitcode}"
+    return f"worker exited with status {exitcode}"
+
+
+PR_SET_PDEATHSIG = 1  # prctl(2) option (linux/prctl.h)
+PARENT_POLL_S = 0.5  # how often a worker's watchdog looks for its parent
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Make this worker end when the process that started it ends, however it ends.
+
+    On Linux the kernel kills the worker (``prctl(PR_SET_PDEATHSIG, SIGKILL)``) the moment its
+    parent's thread that started it ends; elsewhere, or if that fails, a watchdog thread polls
+    the parent's pid and ends the worker within :data:`PARENT_POLL_S` (it runs while the worker
+    computes, when its pipe is not read; an idle worker also ends on the pipe's end of file)."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL))
+    if os.getppid() != parent_pid:  # the parent ended before the request took effect
+        os._exit(1)
+
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="lvnav-parent-watchdog", daemon=True).start()
+
+
+def _worker_main(conn, parent_pid: int) -> None:
+    """A :class:`WorkerPool` worker: ``(fn, args)`` from the pipe, ``(True, result)`` or
+    ``(False, exception)`` back, until ``None`` or the pipe's end. It ignores SIGINT: Ctrl-C at
+    a terminal reaches the whole process group, and ending the campaign is the parent's."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(parent_pid)
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        fn, args = task
+        try:
+            answer = (True, fn(*args))
+        except BaseException as e:  # handed to the future, as executors do
+            answer = (False, e)
+        try:
+            conn.send(answer)
+        except OSError:
+            return
+        except Exception as e:  # the answer does not pickle: say so instead
+            conn.send((False, RuntimeError(f"the task's answer does not pickle: {e}")))
+
+
+@dataclass
+class _Worker:
+    process: multiprocessing.process.BaseProcess
+    conn: object  # the parent's end of the worker's pipe
+    task: Future | None = None  # the future of the task it is running
+
+
+class WorkerPool:
+    """The default engine: ``workers`` local processes (started with ``spawn``), with
+    ``submit(fn, *args) -> Future`` as ``concurrent.futures`` executors have, that survives the
+    faults of long campaigns:
+
+    - a worker that dies fails only the future of the task it was running, with
+      :class:`WorkerLost`, and is replaced; the other workers go on;
+    - the workers end with the process that started them (:func:`_die_with_parent`);
+    - :meth:`terminate` ends the pool at once: its workers killed, what they ran lost.
+
+    Each worker runs one task at a time, fed through its own pipe by a thread of the parent,
+    which also watches the workers' process sentinels.
+    """
+
+    def __init__(self, workers: int, start_method: str = START_METHOD):
+        if workers < 1:
+            raise ValueError(f"a pool has 1 worker or more, not {workers}")
+        self._context = multiprocessing.get_context(start_method)
+        self._size = int(workers)
+        self._pending: collections.deque = collections.deque()  # (future, fn, args)
+        self._workers: list[_Worker] = []
+        self._lock = threading.Lock()
+        self._closing = self._killing = False
+        self._wake_r, self._wake_w = os.pipe()
+        os.set_blocking(self._wake_w, False)
+        self._thread = threading.Thread(target=self._manage, name="lvnav-worker-pool",
+                                        daemon=True)
+        self._thread.start()
+
+    def submit(self, fn, *args) -> Future:
+        fut: Future = Future()
+        with self._lock:
+            if self._closing:
+                raise RuntimeError("submit to a pool that is shut down")
+            self._pending.append((fut, fn, args))
+        self._wake()
+        return fut
+
+    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
+        """Stop taking tasks; the workers stop once the tasks submitted (those not cancelled
+        with ``cancel_futures``) are done."""
+        with self._lock:
+            self._closing = True
+            if cancel_futures:
+                self._cancel_pending()
+        self._wake()
+        if wait:
+            self._thread.join()
+
+    def terminate(self, timeout_s: float = 5.0) -> None:
+        """End now: the tasks not started are cancelled, the workers killed (the futures of
+        their tasks fail with :class:`WorkerLost`); returns once they are gone."""
+        with self._lock:
+            self._closing = self._killing = True
+            self._cancel_pending()
+        self._wake()
+        self._thread.join(timeout_s)
+
+    def __del__(self):
+        # the wake-up pipe lives as long as the pool: a descriptor closed earlier could be
+        # reused by another file, which a late submit() would then write to
+        for fd in (getattr(self, "_wake_r", None), getattr(self, "_wake_w", None)):
+            if fd is not None:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+
+    def pids(self) -> list[int]:
+        """The workers' process ids (for tests and diagnostics)."""
+        with self._lock:
+            return [w.process.pid for w in self._workers]
+
+    # -- the pool's thread ----------------------------------------------------------------
+
+    def _wake(self) -> None:
+        with contextlib.suppress(BlockingIOError, OSError):  # a wake-up already waits
+            os.write(self._wake_w, b"x")
+
+    def _cancel_pending(self) -> None:
+        while self._pending:
+            self._pending.popleft()[0].cancel()
+
+    def _manage(self) -> None:
+        try:
+            while True:
+                with self._lock:
+                    if self._killing:
+                        return
+                    self._dispatch()
+                    if self._closing and not self._pending and not any(
+                            w.task for w in self._workers):
+                        return
+                    waiting = [self._wake_r]
+                    for w in self._workers:
+                        waiting += [w.conn, w.process.sentinel]
+                ready = set(wait_for(waiting))
+                if self._wake_r in ready:
+                    os.read(self._wake_r, 4096)
+                with self._lock:
+                    for w in list(self._workers):
+                        if w.conn in ready or w.process.sentinel in ready:
+                            self._collect(w)
+        finally:
+            with self._lock:
+                self._closing = True
+                self._cancel_pending()
+            self._stop_workers()
+
+    def _dispatch(self) -> None:
+        """Hand the pending tasks to idle workers, starting workers up to the pool's size."""
+        idle = [w for w in self._workers if w.task is None]
+        while self._pending:
+            if not idle:
+                if len(self._workers) >= self._size:
+                    return
+                idle.append(self._start_worker())
+            fut, fn, args = self._pending.popleft()
+            if not fut.running() and not fut.set_running_or_notify_cancel():
+                continue  # cancelled
+            w = idle.pop()
+            try:
+                w.conn.send((fn, args))
+            except OSError:  # the worker died idle: the task goes to another
+                self._pending.appendleft((fut, fn, args))
+                continue
+            except Exception as e:  # the task does not pickle
+                fut.set_exception(e)
+                idle.append(w)
+                continue
+            w.task = fut
+
+    def _start_worker(self) -> _Worker:
+        ours, theirs = self._context.Pipe()
+        process = self._context.Process(target=_worker_main, args=(theirs, os.getpid()),
+                                        name="lvnav-campaign-worker", daemon=True)
+        process.start()
+        theirs.close()
+        worker = _Worker(process, ours)
+        self._workers.append(worker)
+        return worker
+
+    def _collect(self, w: _Worker) -> None:
+        """A worker's answer, or its end: its task's future fails and it leaves the pool."""
+        answer, ended = None, False
+        try:
+            if w.conn.poll():
+                answer = w.conn.recv()
+        except (EOFError, OSError):
+            ended = True  # its sentinel follows at once
+        except Exception as e:  # an answer that does not unpickle here
+            answer = (False, e)
+        if answer is not None and w.task is not None:
+            ok, value = answer
+            fut, w.task = w.task, None
+            if ok:
+                fut.set_result(value)
+            else:
+                fut.set_exception(value)
+        w.process.join(1.0 if ended else 0.0)
+        if w.process.exitcode is not None:
+            self._workers.remove(w)
+            w.conn.close()
+            if w.task is not None:
+                w.task.set_exception(WorkerLost(_death(w.process.exitcode)))
+
+    def _stop_workers(self) -> None:
+        """Ask idle workers to stop (kill them all when terminating) and reap them."""
+        with self._lock:
+            workers, self._workers = self._workers, []
+            for w in workers:
+                if self._killing or w.task is not None:
+                    w.process.terminate()
+                else:
+                    with contextlib.suppress(OSError):
+                        w.conn.send(None)
+        deadline = time.monotonic() + 2.0
+        for w in workers:
+            w.process.join(max(0.0, deadline - time.monotonic()))
+            if w.process.exitcode is None:
+                w.process.kill()
+                w.process.join()
+            w.conn.close()
+            if w.task is not None:
+                w.task.set_exception(WorkerLost("worker stopped: the pool was terminated"))
+
+
+def process_pool(workers: int) -> WorkerPool:
+    """The default engine: a local :class:`WorkerPool` of ``workers`` processes."""
+    return WorkerPool(workers)
 
 
 def run_campaign(scenario: Scenario, seeds: Iterable[int], folder: str | Path,
@@ -492,8 +800,13 @@ def run_campaign(scenario: Scenario, seeds: Iterable[int], folder: str | Path,
             default a failure stands).
 
     A run that raises is recorded in ``runs/seed_XXXXXX.failed.json`` and the campaign goes on.
-    A run whose future fails without a record (a worker that died, a cancelled task) is reported
-    in :attr:`CampaignResult.missing` and is run again when the campaign is resumed.
+    A run whose worker died (:class:`WorkerLost`: the default pool's) is run once more, and
+    recorded as failed with the reason when it kills its worker again ("worker killed by signal
+    9 twice"). A run whose future fails otherwise (an executor's lost worker, a cancelled task)
+    is reported in :attr:`CampaignResult.missing` and is run again when the campaign is resumed.
+    An exception that ends the campaign (KeyboardInterrupt, an OSError writing a record) kills
+    the default pool's workers before it propagates: the runs they were doing are lost, every
+    finished one is on disk, and the campaign resumes from them.
     """
     wall0 = time.perf_counter()
     folder = Path(folder)
@@ -506,9 +819,7 @@ def run_campaign(scenario: Scenario, seeds: Iterable[int], folder: str | Path,
     text = to_yaml(scenario)
     scenario_file = folder / SCENARIO_FILE
     if scenario_file.is_file():
-        if _scenario_key(scenario_file.read_text(encoding="utf-8")) != _scenario_key(text):
-            raise CampaignError(f"{folder}: holds a campaign of another scenario (its "
-                                f"{SCENARIO_FILE} differs); choose another folder")
+        _check_same_scenario(scenario_file, scenario)
     done, failed = _read_runs(folder)
     for record in [*done.values(), *failed.values()]:
         if record.get("reducer") != name:
@@ -517,6 +828,7 @@ def run_campaign(scenario: Scenario, seeds: Iterable[int], folder: str | Path,
     if not scenario_file.is_file():
         write_text(scenario_file, text)
     (folder / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
+    _remove_temporaries(folder)
 
     todo = [s for s in seeds if s not in done and (retry_failed or s not in failed)]
     finished = len(seeds) - len(todo)
@@ -541,17 +853,34 @@ def run_campaign(scenario: Scenario, seeds: Iterable[int], folder: str | Path,
 
     ran: list[int] = []
     lost: dict[int, str] = {}
+    deaths: dict[int, str] = {}  # seeds whose worker died once: run again
     ended: queue.Queue = queue.Queue()
-    futures = []
+    futures: list = []
+    started: dict[int, float] = {}
+
+    def submit(seed: int) -> None:
+        started[seed] = time.perf_counter()
+        fut = executor.submit(_task, scenario, seed, reducer)
+        futures.append(fut)  # a Dask future must stay referenced until it ends
+        fut.add_done_callback(lambda f, s=seed: ended.put((s, f)))
+
     try:
         for seed in todo:
-            fut = executor.submit(_task, scenario, seed, reducer)
-            futures.append(fut)  # a Dask future must stay referenced until it ends
-            fut.add_done_callback(lambda f, s=seed: ended.put((s, f)))
-        for _ in range(len(futures)):
+            submit(seed)
+        running = len(todo)
+        while running:
             seed, fut = ended.get()
+            running -= 1
             try:
                 record = fut.result()
+            except WorkerLost as e:  # its worker died: once more, then a failure
+                if seed not in deaths:
+                    deaths[seed] = e.reason
+                    submit(seed)
+                    running += 1
+                    continue
+                record = _killed_twice(seed, name, deaths[seed], e.reason,
+                                       time.perf_counter() - started[seed])
             except Exception as e:  # the executor lost the run: not recorded, rerun on resume
                 lost[seed] = f"{type(e).__name__}: {e}"
                 continue
@@ -567,11 +896,11 @@ def run_campaign(scenario: Scenario, seeds: Iterable[int], folder: str | Path,
             finished += 1
             if progress is not None:
                 progress(finished, total)
-    except BaseException:
+    except BaseException:  # Ctrl-C, SIGTERM, a full disk: the finished runs are on disk
         for fut in futures:
             fut.cancel()
         if own_pool is not None:
-            own_pool.shutdown(wait=False, cancel_futures=True)
+            own_pool.terminate()
             own_pool = None
         raise
     finally:
@@ -582,5 +911,6 @@ def run_campaign(scenario: Scenario, seeds: Iterable[int], folder: str | Path,
     meta = campaign_summary(result, fields, scenario.name, name)
     meta["campaign_wall_time_s"] = result.wall_time_s
     meta["lost"] = {str(s): lost[s] for s in sorted(lost)}
+    meta["worker_deaths"] = {str(s): deaths[s] for s in sorted(deaths)}
     write_json(folder / CAMPAIGN_FILE, meta)
     return result

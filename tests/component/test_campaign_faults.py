@@ -1,0 +1,294 @@
+"""A campaign under faults: a worker killed mid-run, the campaign's process killed (SIGKILL) or
+interrupted (Ctrl-C, SIGTERM), a full disk. After each, the workers are gone, no file is
+corrupt, and a rerun (resume) holds each seed exactly once with the aggregates of an
+undisturbed campaign of the same seeds.
+
+The pool's tests run plain tasks (no flight: fast); the campaign's fly a cheap scenario (5 s,
+the kinematic plant) and are marked slow: their workers start pydrake. The faults are ordered
+through files in a folder named by ``LVNAV_TEST_FAULTS``, which the workers inherit."""
+
+import json
+import multiprocessing
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REFERENCE
+
+from lvnav import montecarlo as mc
+from lvnav.scenario import load_scenario
+
+HERE = Path(__file__).resolve().parent
+FAULTS = ["simulation.end_time_s=5", "dispersions.enabled=true"]
+SEEDS = [1, 2, 3, 4]
+FAULT_ENV = "LVNAV_TEST_FAULTS"
+REDUCER = "test_campaign_faults:fault_reducer"
+
+
+# ---------------------------------------------------------------------------------------------
+# What the workers run (module level, so that they pickle to spawned workers)
+# ---------------------------------------------------------------------------------------------
+
+
+def _orders() -> Path | None:
+    """The fault orders' folder, in a worker only (never in the test's own process)."""
+    folder = os.environ.get(FAULT_ENV)
+    if folder and multiprocessing.parent_process() is not None:
+        return Path(folder)
+    return None
+
+
+def _obey(orders: Path, key: str) -> None:
+    """``kill_<key>``: SIGKILL this worker, once (the order is removed first);
+    ``killalways_<key>``: every time; ``hang_<key>``: write ``started_<key>`` (this pid) and
+    sleep."""
+    once = orders / f"kill_{key}"
+    if once.exists():
+        once.unlink()
+        os.kill(os.getpid(), signal.SIGKILL)
+    if (orders / f"killalways_{key}").exists():
+        os.kill(os.getpid(), signal.SIGKILL)
+    if (orders / f"hang_{key}").exists():
+        (orders / f"started_{key}").write_text(str(os.getpid()))
+        time.sleep(120)
+
+
+def fault_reducer(result):
+    """The default reducer, after the faults ordered for the run's seed."""
+    orders = _orders()
+    if orders is not None:
+        _obey(orders, str(result.scenario.seed))
+    return mc.default_reducer(result)
+
+
+def task(key: str, seconds: float = 0.0):
+    """A plain task for the pool: the faults ordered for ``key``, a nap, then its answer."""
+    orders = _orders()
+    if orders is not None:
+        _obey(orders, key)
+    time.sleep(seconds)
+    return key, os.getpid()
+
+
+# ---------------------------------------------------------------------------------------------
+# Processes
+# ---------------------------------------------------------------------------------------------
+
+
+def children(pid: int) -> set[int]:
+    """The child processes of ``pid`` (Linux /proc)."""
+    out = set()
+    for tasks in Path(f"/proc/{pid}/task").glob("*/children"):
+        out |= {int(p) for p in tasks.read_text().split()}
+    return out
+
+
+def alive(pid: int) -> bool:
+    """The process exists and is not a zombie (a zombie has ended, only not yet been reaped)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def wait_until(condition, timeout_s: float, what: str):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"not within {timeout_s} s: {what}")
+
+
+def gone_within(pids, timeout_s: float) -> set[int]:
+    """The processes of ``pids`` still alive after ``timeout_s`` (and kills them: the test
+    started them)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and any(alive(p) for p in pids):
+        time.sleep(0.05)
+    left = {p for p in pids if alive(p)}
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    return left
+
+
+@pytest.fixture
+def orders(tmp_path, monkeypatch):
+    folder = tmp_path / "orders"
+    folder.mkdir()
+    monkeypatch.setenv(FAULT_ENV, str(folder))
+    return folder
+
+
+def child_env() -> dict:
+    """A child's environment: this session's, with the tests' modules importable."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(HERE), str(HERE.parent),
+                                         *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
+# ---------------------------------------------------------------------------------------------
+# The pool (plain tasks, fast)
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.slow  # each worker imports pydrake: 5 s or more on a loaded machine
+def test_a_killed_worker_loses_only_its_own_task(orders):
+    """A worker killed mid-task fails that task's future alone (WorkerLost, with the signal);
+    the other worker's task in flight and the tasks queued complete, on a new worker."""
+    (orders / "hang_b").touch()
+    pool = mc.process_pool(2)
+    try:
+        first = [pool.submit(task, "a", 1.5), pool.submit(task, "b")]
+        queued = [pool.submit(task, k) for k in "cde"]
+        pid = int(wait_until(lambda: (orders / "started_b").exists()
+                             and (orders / "started_b").read_text(), 30, "task b started"))
+        (orders / "hang_b").unlink()
+        os.kill(pid, signal.SIGKILL)
+        assert first[0].result(timeout=30)[0] == "a"
+        with pytest.raises(mc.WorkerLost, match="worker killed by signal 9"):
+            first[1].result(timeout=30)
+        answers = [f.result(timeout=30) for f in queued]
+        assert [k for k, _ in answers] == list("cde")
+        assert pid not in {p for _, p in answers}
+        again = pool.submit(task, "b").result(timeout=30)  # the order is gone: it runs
+        assert again[0] == "b"
+    finally:
+        pool.terminate()
+
+
+PARENT = """
+import sys, time
+from lvnav import montecarlo as mc
+import test_campaign_faults as t
+if __name__ == "__main__":
+    pool = mc.process_pool(2)
+    futures = [pool.submit(t.task, key) for key in ("x", "y", "z")]
+    time.sleep(120)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM])
+def test_the_workers_die_with_their_parent(orders, tmp_path, how):
+    """The process that started a pool killed (SIGKILL: no clean-up of its own at all) or
+    terminated while its workers compute: the workers and the resource tracker end too."""
+    for key in "xyz":
+        (orders / f"hang_{key}").touch()
+    script = tmp_path / "parent.py"
+    script.write_text(PARENT)
+    parent = subprocess.Popen([sys.executable, str(script)], env=child_env())
+    try:
+        wait_until(lambda: len(list(orders.glob("started_*"))) == 2, 60, "2 tasks started")
+        workers = {int(p.read_text()) for p in orders.glob("started_*")}
+        family = children(parent.pid)
+        assert workers <= family and len(family) == 3  # and the resource tracker
+        parent.send_signal(how)
+        parent.wait(10)
+        assert gone_within(family, 3.0) == set()
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()
+
+
+# ---------------------------------------------------------------------------------------------
+# What a campaign imports, and what it resumes
+# ---------------------------------------------------------------------------------------------
+
+
+class CannedExecutor:
+    """Answers every run at once with a record of no flight (the summary after the runs then
+    has nothing to aggregate, but still runs its code); calls ``on_submit`` first."""
+
+    def __init__(self, on_submit=lambda: None):
+        self.on_submit = on_submit
+
+    def submit(self, fn, scenario, seed, reducer):
+        self.on_submit()
+        fut = mc.Future()
+        fut.set_result({"seed": seed, "reducer": mc.reducer_name(reducer), "status": "ok",
+                        "wall_time_s": 0.1, "summary": {}, "series": None})
+        return fut
+
+
+class NoNewLvnavModules:
+    """An import finder that refuses every module of lvnav not imported yet: the checkout
+    edited (or a branch switched) while a campaign runs."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name == "lvnav" or name.startswith("lvnav."):
+            raise ImportError(f"{name}: the checkout changed under the campaign")
+        return None
+
+
+def test_the_summary_after_the_runs_imports_nothing_new(tmp_path, monkeypatch):
+    """What the campaign's summary needs is imported before the runs start: imports of lvnav
+    modules that fail from the first run on do not fail the summary written after the
+    last."""
+    short = load_scenario(REFERENCE, FAULTS)
+    for name in ("lvnav.simulation", "lvnav.analysis.consistency"):  # as in a fresh process
+        monkeypatch.delitem(sys.modules, name, raising=False)
+        parent, _, attr = name.rpartition(".")
+        monkeypatch.delattr(sys.modules[parent], attr, raising=False)
+    blocker = NoNewLvnavModules()
+
+    def checkout_changes():
+        if blocker not in sys.meta_path:
+            sys.meta_path.insert(0, blocker)
+
+    try:
+        res = mc.run_campaign(short, [1, 2], tmp_path / "c",
+                              executor=CannedExecutor(checkout_changes))
+    finally:
+        if blocker in sys.meta_path:
+            sys.meta_path.remove(blocker)
+    assert res.done == [1, 2]
+    assert json.loads((tmp_path / "c" / "campaign.json").read_text())["done"] == 2
+
+
+def test_a_campaign_resumes_across_a_new_schema_field(tmp_path):
+    """A field the schema gained since a folder was written (absent from its scenario.yaml,
+    at its default in the scenario resumed) does not stop the campaign from resuming; a
+    field set otherwise than the default does, and a scenario.yaml that no longer loads is
+    refused in one clear message."""
+    import yaml
+
+    short = load_scenario(REFERENCE, FAULTS)
+    folder = tmp_path / "old"
+    mc.run_campaign(short, [], folder)
+    scenario_file = folder / mc.SCENARIO_FILE
+    data = yaml.safe_load(scenario_file.read_text())
+    del data["simulation"]["integrator"]  # as written before the schema had the field
+    del data["gps"]["solution"]
+    scenario_file.write_text(yaml.safe_dump(data, sort_keys=False))
+    assert mc.run_campaign(short, [], folder).seeds == []
+
+    changed = load_scenario(REFERENCE, FAULTS + ["simulation.integrator=runge_kutta5"])
+    with pytest.raises(mc.CampaignError, match="another scenario"):
+        mc.run_campaign(changed, [], folder)
+
+    data["simulation"]["retired_field"] = 1  # a field the schema has since lost
+    scenario_file.write_text(yaml.safe_dump(data, sort_keys=False))
+    with pytest.raises(mc.CampaignError, match="no longer loads.*retired_field"):
+        mc.run_campaign(short, [], folder)
+
+
+def test_a_campaign_removes_the_temporary_files_a_kill_left(tmp_path):
+    short = load_scenario(REFERENCE, FAULTS)
+    folder = tmp_path / "c"
+    mc.run_campaign(short, [], folder)
+    left = [folder / "runs" / ".seed_000003.json.k2j4x.tmp", folder / ".campaign.json.a1.tmp"]
+    for path in left:
+        path.write_text('{"seed": 3, "summ')  # cut short by the kill
+    keep = folder / "runs" / "notes.txt"
+    keep.write_text("mine")
+    mc.run_campaign(short, [], folder)
+    assert not any(p.exists() for p in left) and keep.read_text() == "mine"
