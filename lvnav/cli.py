@@ -18,9 +18,11 @@ exit status 1.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import re
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -30,6 +32,8 @@ from lvnav.scenario import ScenarioError, load_scenario, to_yaml
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
+EXIT_SIGINT = 128 + signal.SIGINT  # 130, as a shell reports a command Ctrl-C ended
+EXIT_SIGTERM = 128 + signal.SIGTERM  # 143
 
 LOGS_FILE = "logs.npz"
 """The arrays the figures of a run are drawn from (:func:`lvnav.simulation.figure_logs`)."""
@@ -433,7 +437,46 @@ def _print_consistency(c: dict | None) -> None:
     print(f"runs whose own NEES leaves its bounds: {'; '.join(flagged) or 'none'}")
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread as Python raises KeyboardInterrupt for SIGINT."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """SIGTERM raises :class:`Terminated` in the block (a campaign then ends as on Ctrl-C)."""
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _interrupted(folder: Path, how: str, status: int) -> int:
+    """One line for a campaign that Ctrl-C or SIGTERM ended (its workers already killed)."""
+    from lvnav import montecarlo as mc
+
+    done = len(mc.seeds_on_disk(folder))
+    return _fail(f"{folder}: campaign interrupted ({how}); {done} finished run(s) kept in "
+                 f"{folder}/{mc.RUNS_FOLDER}/: run the same command again to resume", status)
+
+
 def _montecarlo(args) -> int:
+    """``lvnav montecarlo``; Ctrl-C (SIGINT) or SIGTERM ends it within a second or so: the
+    workers killed, the finished runs kept, one line and status 130 (143 for SIGTERM)."""
+    try:
+        with _sigterm_raises():
+            return _campaign(args)
+    except KeyboardInterrupt:
+        return _interrupted(Path(args.output), "SIGINT", EXIT_SIGINT)
+    except Terminated:
+        return _interrupted(Path(args.output), "SIGTERM", EXIT_SIGTERM)
+
+
+def _campaign(args) -> int:
     from lvnav import montecarlo as mc
 
     try:
@@ -459,8 +502,11 @@ def _montecarlo(args) -> int:
                                  reducer=reducer, progress=progress)
     except mc.CampaignError as e:
         return _fail(str(e), EXIT_BAD_INPUT)
-    except OSError as e:
-        return _fail(f"{e.filename or args.output}: {e.strerror or e}", EXIT_FAILED)
+    except OSError as e:  # a full disk, say: the workers are already stopped
+        return _fail(f"{e.filename or args.output}: {e.strerror or e}; "
+                     f"{len(mc.seeds_on_disk(args.output))} finished run(s) kept in "
+                     f"{args.output}/{mc.RUNS_FOLDER}/: run the same command again to resume",
+                     EXIT_FAILED)
     if not args.quiet:
         walls = [r["wall_time_s"] for r in result.results + result.failures]
         median = f"{mc.percentiles(walls, (50,))[0]:.2f} s" if walls else "-"

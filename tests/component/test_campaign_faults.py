@@ -7,6 +7,7 @@ The pool's tests run plain tasks (no flight: fast); the campaign's fly a cheap s
 the kinematic plant) and are marked slow: their workers start pydrake. The faults are ordered
 through files in a folder named by ``LVNAV_TEST_FAULTS``, which the workers inherit."""
 
+import errno
 import json
 import multiprocessing
 import os
@@ -20,6 +21,7 @@ import pytest
 from conftest import REFERENCE
 
 from lvnav import montecarlo as mc
+from lvnav.cli import main
 from lvnav.scenario import load_scenario
 
 HERE = Path(__file__).resolve().parent
@@ -54,7 +56,7 @@ def _obey(orders: Path, key: str) -> None:
         os.kill(os.getpid(), signal.SIGKILL)
     if (orders / f"hang_{key}").exists():
         (orders / f"started_{key}").write_text(str(os.getpid()))
-        time.sleep(120)
+        time.sleep(60)
 
 
 def fault_reducer(result):
@@ -118,6 +120,15 @@ def gone_within(pids, timeout_s: float) -> set[int]:
     return left
 
 
+@pytest.fixture(autouse=True)
+def no_process_left():
+    """Kill the worker processes a failed test leaves (they would fail the next tests)."""
+    yield
+    for process in multiprocessing.active_children():
+        process.kill()
+        process.join()
+
+
 @pytest.fixture
 def orders(tmp_path, monkeypatch):
     folder = tmp_path / "orders"
@@ -167,6 +178,7 @@ def test_a_killed_worker_loses_only_its_own_task(orders):
 PARENT = """
 import sys, time
 from lvnav import montecarlo as mc
+from lvnav.cli import main
 import test_campaign_faults as t
 if __name__ == "__main__":
     pool = mc.process_pool(2)
@@ -292,3 +304,166 @@ def test_a_campaign_removes_the_temporary_files_a_kill_left(tmp_path):
     keep.write_text("mine")
     mc.run_campaign(short, [], folder)
     assert not any(p.exists() for p in left) and keep.read_text() == "mine"
+
+
+# ---------------------------------------------------------------------------------------------
+# Campaigns under faults (real flights, cheap: slow all the same, the workers start pydrake)
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cheap():
+    return load_scenario(REFERENCE, FAULTS)
+
+
+@pytest.fixture(scope="module")
+def undisturbed(cheap, tmp_path_factory):
+    """campaign.json of the seeds run one after another in this process, undisturbed."""
+    folder = tmp_path_factory.mktemp("undisturbed")
+    mc.run_campaign(cheap, SEEDS, folder, workers=0, reducer=REDUCER)
+    return json.loads((folder / mc.CAMPAIGN_FILE).read_text())
+
+
+def on_disk(folder: Path) -> list[int]:
+    """The seeds of the finished runs' records in ``folder``."""
+    return sorted(int(p.name[5:11]) for p in (folder / mc.RUNS_FOLDER).glob("seed_*.json")
+                  if not p.name.endswith(".failed.json"))
+
+
+def assert_whole(folder: Path, undisturbed: dict) -> None:
+    """Each seed exactly once (none lost, none twice), every file parses (none corrupt, no
+    temporary left), and the aggregates are the undisturbed campaign's."""
+    names = sorted(p.name for p in (folder / mc.RUNS_FOLDER).iterdir())
+    assert names == [mc.run_path(folder, s).name for s in SEEDS]
+    for path in folder.rglob("*"):
+        assert not path.name.endswith(".tmp")
+        if path.suffix == ".json":
+            json.loads(path.read_text())
+    meta = json.loads((folder / mc.CAMPAIGN_FILE).read_text())
+    assert meta["seeds"] == SEEDS
+    assert (meta["done"], meta["failed"], meta["missing"]) == (len(SEEDS), 0, 0)
+    assert meta["statistics"] == undisturbed["statistics"]
+    assert meta["consistency"] == undisturbed["consistency"]
+    assert meta["statistics"]["max_dynamic_pressure_kPa"]["n"] == len(SEEDS)
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_run_loses_that_run_alone(cheap, undisturbed, orders, tmp_path):
+    """Seed 2 kills its worker once: the other worker's run goes on, seed 2 runs again and
+    completes. Seed 3 kills its worker every time: it is recorded as failed, with the reason.
+    A rerun that retries the failure (the fault gone) completes the campaign."""
+    (orders / "kill_2").touch()
+    (orders / "killalways_3").touch()
+    folder = tmp_path / "c"
+    res = mc.run_campaign(cheap, SEEDS, folder, workers=2, reducer=REDUCER)
+    assert res.done == [1, 2, 4] and res.failed == [3] and res.missing == []
+    assert res.ran == SEEDS
+    failure = json.loads(mc.run_path(folder, 3, failed=True).read_text())
+    assert failure["status"] == "failed" and failure["error"] == "worker killed by signal 9 twice"
+    meta = json.loads((folder / mc.CAMPAIGN_FILE).read_text())
+    assert meta["worker_deaths"] == {"2": "worker killed by signal 9",
+                                     "3": "worker killed by signal 9"}
+    assert (meta["failed_seeds"], meta["lost"]) == ([3], {})
+    assert multiprocessing.active_children() == []
+
+    (orders / "killalways_3").unlink()
+    again = mc.run_campaign(cheap, SEEDS, folder, workers=2, reducer=REDUCER, retry_failed=True)
+    assert again.ran == [3]
+    assert_whole(folder, undisturbed)
+
+
+def cli_args(folder: Path, *extra) -> list[str]:
+    args = ["montecarlo", str(REFERENCE), "-o", str(folder), "--runs", str(len(SEEDS)),
+            "--first-seed", str(SEEDS[0]), "--reducer", REDUCER]
+    for item in FAULTS:
+        args += ["--set", item]
+    return args + list(extra)
+
+
+@pytest.mark.slow
+def test_a_full_disk_stops_the_campaign_and_a_rerun_completes_it(cheap, undisturbed, orders,
+                                                                 tmp_path, monkeypatch, capsys):
+    """The second run record meets a full disk (ENOSPC, half written): the campaign stops at
+    once in one line (status 1), its workers gone (seed 4's, hanging, included), the record
+    before it kept; the rerun completes the campaign."""
+    from lvnav.results import atomic_path
+
+    (orders / "hang_4").touch()
+    real = mc.write_json
+    records = []
+
+    def full_disk(path, data):
+        if Path(path).parent.name == mc.RUNS_FOLDER:
+            records.append(path)
+            if len(records) == 2:
+                with atomic_path(path) as tmp:
+                    tmp.write_text(json.dumps(data)[:100])
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(tmp))
+        real(path, data)
+
+    monkeypatch.setattr(mc, "write_json", full_disk)
+    folder = tmp_path / "c"
+    assert main(cli_args(folder, "--workers", "2", "--quiet")) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("lvnav: error: ") and err.count("\n") == 1 and "Traceback" not in err
+    assert "No space left on device" in err and "1 finished run(s) kept" in err
+    assert "run the same command again to resume" in err
+    assert multiprocessing.active_children() == []
+    kept = on_disk(folder)
+    assert len(kept) == 1 and not list(folder.rglob("*.tmp"))
+
+    monkeypatch.setattr(mc, "write_json", real)
+    (orders / "hang_4").unlink()
+    res = mc.run_campaign(cheap, SEEDS, folder, workers=2, reducer=REDUCER)
+    assert res.ran == [s for s in SEEDS if s not in kept]
+    assert_whole(folder, undisturbed)
+
+
+WRAPPER = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+           "from lvnav.cli import main; sys.exit(main())")
+"""``lvnav``, with Python's own SIGINT handler even if this session was started with SIGINT
+ignored (a background job of a shell without job control), as at a terminal."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how, status", [(signal.SIGKILL, -signal.SIGKILL),
+                                         (signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_campaign_killed_or_interrupted_keeps_its_runs(cheap, undisturbed, orders, tmp_path,
+                                                         how, status):
+    """``lvnav montecarlo`` killed (SIGKILL), interrupted (Ctrl-C: SIGINT) or terminated while
+    seed 3 runs and the others are done: its workers and resource tracker end with it, the
+    finished runs are kept; SIGINT and SIGTERM end it within seconds in one line (status 130,
+    143). A rerun runs seed 3 alone and completes the campaign."""
+    (orders / "hang_3").touch()
+    folder = tmp_path / "c"
+    cli = subprocess.Popen([sys.executable, "-c", WRAPPER, *cli_args(folder, "--workers", "2",
+                                                                     "--quiet")],
+                           env=child_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True)
+    family: set[int] = set()
+    try:
+        wait_until(lambda: (orders / "started_3").exists()
+                   and on_disk(folder) == [1, 2, 4], 180, "seeds 1, 2, 4 done")
+        family = children(cli.pid)
+        assert len(family) == 3  # the 2 workers and the resource tracker
+        sent = time.monotonic()
+        cli.send_signal(how)
+        cli.wait(timeout=30)
+        took = time.monotonic() - sent
+    finally:
+        if cli.poll() is None:
+            cli.kill()
+        left = gone_within(family, 3.0)  # (killed if not: they hold its stderr open)
+        _, err = cli.communicate()
+    assert cli.returncode == status
+    assert left == set()
+    if how != signal.SIGKILL:
+        assert took < 10.0, took  # measured: well under a second (benchmarks/)
+        assert err.startswith("lvnav: error: ") and err.count("\n") == 1, err
+        assert "interrupted" in err and "3 finished run(s) kept" in err
+    assert on_disk(folder) == [1, 2, 4]
+
+    (orders / "hang_3").unlink()
+    res = mc.run_campaign(cheap, SEEDS, folder, workers=0, reducer=REDUCER)
+    assert res.ran == [3]
+    assert_whole(folder, undisturbed)
