@@ -404,11 +404,11 @@ def test_a_full_disk_stops_the_campaign_and_a_rerun_completes_it(cheap, undistur
     monkeypatch.setattr(mc, "write_json", full_disk)
     folder = tmp_path / "c"
     assert main(cli_args(folder, "--workers", "2", "--quiet")) == 1
+    assert multiprocessing.active_children() == []
     err = capsys.readouterr().err
     assert err.startswith("lvnav: error: ") and err.count("\n") == 1 and "Traceback" not in err
     assert "No space left on device" in err and "1 finished run(s) kept" in err
     assert "run the same command again to resume" in err
-    assert multiprocessing.active_children() == []
     kept = on_disk(folder)
     assert len(kept) == 1 and not list(folder.rglob("*.tmp"))
 
