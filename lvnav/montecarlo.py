@@ -64,10 +64,10 @@ from multiprocessing.connection import wait as wait_for
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import chi2
 
-# What the summary after the runs needs is imported here, before any run: a checkout edited (or
-# updated) while a long campaign runs must not fail its summary with an ImportError.
+# What the summary after the runs needs is imported here, before any run (scipy's statistics in
+# run_campaign: importing lvnav.montecarlo loads no scipy): a checkout edited (or updated) while
+# a long campaign runs must not fail its summary with an ImportError.
 from lvnav.analysis.consistency import campaign_tests
 from lvnav.results import write_json, write_text
 from lvnav.scenario import Scenario, ScenarioError, load_scenario_text, to_yaml
@@ -447,6 +447,8 @@ def consistency(stats: dict, results: Iterable[dict] = ()) -> dict | None:
       runs (Bar-Shalom et al., section 5.4.2, the time-average NIS; the gate's rejections
       bias it low).
     """
+    from scipy.stats import chi2
+
     results = list(results)
     out: dict = {}
     with_series = [r for r in results if r.get("series")]
@@ -830,6 +832,7 @@ def run_campaign(scenario: Scenario, seeds: Iterable[int], folder: str | Path,
     (folder / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
     _remove_temporaries(folder)
 
+    importlib.import_module("scipy.stats")  # for the summary after the runs (see the imports)
     todo = [s for s in seeds if s not in done and (retry_failed or s not in failed)]
     finished = len(seeds) - len(todo)
     total = len(seeds)
