@@ -326,6 +326,7 @@ def load_scenario_text(text: str, source: str = "<scenario>",
     ``base:`` file is found relative to ``base_dir`` (default the working directory)."""
     data = _parse(text, source)
     data = _with_base(data, source, base_dir)
+    _check_sections(data, source)
     for item in overrides or []:
         _apply_override(data, item, source)
     if seed is not None:
@@ -338,6 +339,23 @@ def load_scenario_text(text: str, source: str = "<scenario>",
         raise ScenarioError(source, "", str(e)) from None
     validate(scenario, source)
     return scenario
+
+
+SECTIONS = tuple(f.name for f in dataclasses.fields(Scenario)
+                 if dataclasses.is_dataclass(f.type))
+"""The top-level sections (mappings) that every scenario file states, itself or through its
+``base:`` file: a file cut short (``rates:`` and ``simulation:`` lost) is an error, not a run
+of the schema's defaults."""
+
+
+def _check_sections(data: dict, source: str) -> None:
+    """Raise naming the first section that the file (with its base) does not state."""
+    missing = [name for name in SECTIONS if name not in data]
+    if missing:
+        also = f"; also missing: {', '.join(missing[1:])}" if missing[1:] else ""
+        raise ScenarioError(source, missing[0], "the section is missing: a scenario file "
+                            "states every section (or takes it from a base: file; a section "
+                            "of defaults is written as {})" + also)
 
 
 def _apply_override(data: dict, item: str, source: str) -> None:

@@ -246,12 +246,21 @@ autopilot:
   racs_max_rate_deg_s: 3.0
   tvc_time_constant_s: 0.03           # [EST]
 
+# The inertial units: the schema's defaults (lvnav/scenario.py InsConfig): the strapdown unit's
+# data sheet and the platform grade of lvnav/models/grades.py.
+ins:
+  strapdown_unit: hg9900
+
+# No GPS on this mission: the INS flies alone (vv01_lares.yaml carries the receiver).
+gps:
+  enabled: false
+
 # What the onboard filters assume (lvnav/navigation/filter_config.py), configured apart from
-# the truth's sensor and GPS error settings ("ins", "gps": their defaults in this file, those
-# of vv01_lares.yaml): the integration filter of the scheme named by "integration" and the
-# receiver's own PVT filter. An empty value ("" or null) takes the
-# data sheet that the scenario names for the unit: the grades in "ins", the oscillator of
-# "gps.receiver_clock" (never the truth's error-free grades of ins.errors_enabled: false).
+# the truth's sensor and GPS error settings ("ins", "gps" above): the integration filter of
+# the scheme named by "integration" and the receiver's own PVT filter. An empty value ("" or
+# null) takes the data sheet that the scenario names for the unit: the grades in "ins", the
+# oscillator of "gps.receiver_clock" (never the truth's error-free grades of
+# ins.errors_enabled: false).
 filter:
   oscillator: ""                    # the receiver's (Brown and Hwang, Table 9.1: TCXO, OCXO)
   bias_model: random_constant       # IMU bias states: random constants ("gauss_markov")

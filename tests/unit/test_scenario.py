@@ -283,10 +283,56 @@ def test_overrides_apply_in_order():
     assert s.simulation.end_time_s == 45.0
 
 
-def test_override_reaches_a_section_missing_from_the_file(tmp_path):
-    path = write_variant(tmp_path, lambda d: d.pop("simulation"))
-    s = load_scenario(path, ["simulation.end_time_s=30"])
+def test_override_reaches_a_section_of_defaults(tmp_path):
+    def defaults(d):
+        d["simulation"] = {}
+        d["environment"] = {}
+    path = write_variant(tmp_path, defaults)
+    s = load_scenario(path, ["simulation.end_time_s=30", "environment.wind.turbulence.top_m=9e3"])
     assert s.simulation == sc.Simulation(end_time_s=30.0)
+    assert s.environment.wind == dataclasses.replace(
+        sc.Environment().wind, turbulence=dataclasses.replace(
+            sc.Environment().wind.turbulence, top_m=9000.0))
+
+
+def _cut_before(section: str) -> str:
+    """The reference file cut at the line boundary before ``section:`` (a truncated file)."""
+    lines = REFERENCE.read_text(encoding="utf-8").splitlines(keepends=True)
+    return "".join(lines[:next(i for i, line in enumerate(lines)
+                               if line.startswith(f"{section}:"))])
+
+
+@pytest.mark.parametrize(("section", "also"), [("rates", "simulation"), ("gps", "filter")])
+def test_a_truncated_file_names_the_missing_section(tmp_path, section, also):
+    path = tmp_path / "cut.yaml"
+    path.write_text(_cut_before(section), encoding="utf-8")
+    e = expect_error(path)
+    assert e.field_path == section
+    assert "the section is missing" in e.problem and also in e.problem
+    e = expect_error(path, [f"{section}.{dataclasses.fields(getattr(Scenario(), section))[1].name}"
+                            "=1"])
+    assert e.field_path == section, "an override does not stand for the section"
+
+
+def test_every_section_is_required(tmp_path):
+    for name in sc.SECTIONS:
+        e = expect_error(write_variant(tmp_path, lambda d, name=name: d.pop(name)))
+        assert e.field_path == name
+    assert {"launch", "vehicle", "ins", "gps", "filter", "rates", "simulation"} <= set(
+        sc.SECTIONS)
+
+
+def test_a_base_file_states_the_sections(tmp_path):
+    (tmp_path / "child.yaml").write_text(f"base: {REFERENCE}\nname: child\n", encoding="utf-8")
+    assert load_scenario(tmp_path / "child.yaml").name == "child"
+
+
+def test_the_written_scenario_lists_the_defaults_filled(tmp_path):
+    """A section stated as {} is the schema's defaults, and the written scenario gives each."""
+    path = write_variant(tmp_path, lambda d: d.update(rates={}, simulation={}))
+    data = yaml.safe_load(to_yaml(load_scenario(path)))
+    assert data["rates"] == dataclasses.asdict(sc.Rates())
+    assert data["simulation"] == dataclasses.asdict(sc.Simulation())
 
 
 @pytest.mark.parametrize(("override", "field_path", "problem"), [
