@@ -29,6 +29,7 @@ its workers, and a run is fully determined by the scenario and its ``seed``.
 
 import copy
 import dataclasses
+import datetime
 import math
 import re
 import types
@@ -282,13 +283,22 @@ def _parse(text: str, source: str) -> dict:
         raise ScenarioError(source, f"line {e.line}", f"the key {e.key!r} is given twice") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else ""
-        raise ScenarioError(source, where, "not valid YAML") from None
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        raise ScenarioError(source, where, f"not valid YAML{_yaml_problem(e)}") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
         raise ScenarioError(source, "", "the top level must be a mapping of fields")
     return data
+
+
+def _yaml_problem(e: yaml.YAMLError) -> str:
+    """': <what the parser expected> (<while parsing what>)', from PyYAML's error, in one line."""
+    problem = " ".join(str(getattr(e, "problem", "") or "").split())
+    context = " ".join(str(getattr(e, "context", "") or "").split())
+    if not problem:
+        return ""
+    return f": {problem}" + (f" ({context})" if context else "")
 
 
 def _merged(base: dict, data: dict) -> dict:
@@ -327,18 +337,44 @@ def load_scenario_text(text: str, source: str = "<scenario>",
     data = _parse(text, source)
     data = _with_base(data, source, base_dir)
     _check_sections(data, source)
-    for item in overrides or []:
-        _apply_override(data, item, source)
+    overrides = list(overrides or [])
+    for item in overrides:
+        _apply_override(data, item, override_source(item))
     if seed is not None:
         data["seed"] = seed
-    _resolve_strapdown_unit(data, source)
-    data = _check_types(data, Scenario, "", source)
     try:
-        scenario = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(data))
-    except (RuntimeError, ValueError, TypeError) as e:  # _check_types should have caught it
-        raise ScenarioError(source, "", str(e)) from None
-    validate(scenario, source)
+        _resolve_strapdown_unit(data, source)
+        data = _check_types(data, Scenario, "", source)
+        try:
+            scenario = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(data))
+        except (RuntimeError, ValueError, TypeError) as e:  # _check_types should have caught it
+            raise ScenarioError(source, "", str(e)) from None
+        validate(scenario, source)
+    except ScenarioError as e:
+        raise _blamed(e, overrides, seed) from None
     return scenario
+
+
+def override_source(item: str) -> str:
+    """How an error names an override: ``--set dotted.field=value`` (not the file)."""
+    return f"--set {item.strip()}"
+
+
+def _dotted(path: str) -> str:
+    return re.sub(r"\[(\d+)\]", r".\1", path)
+
+
+def _blamed(e: ScenarioError, overrides: list[str], seed: int | None) -> ScenarioError:
+    """``e`` as the error of the last override (or ``--seed``) that set its field or a section
+    holding it: the file is not at fault for a value given on the command line."""
+    field_path = _dotted(e.field_path)
+    if seed is not None and field_path == "seed":
+        return ScenarioError(f"--seed {seed}", e.field_path, e.problem)
+    for item in reversed(overrides):
+        key = _dotted(item.partition("=")[0].strip())
+        if field_path == key or field_path.startswith(key + "."):
+            return ScenarioError(override_source(item), e.field_path, e.problem)
+    return e
 
 
 SECTIONS = tuple(f.name for f in dataclasses.fields(Scenario)
@@ -365,21 +401,24 @@ def _apply_override(data: dict, item: str, source: str) -> None:
         raise ScenarioError(source, item, "an override must read dotted.field=value")
     try:
         value = yaml.safe_load(raw)
-    except yaml.YAMLError:
-        raise ScenarioError(source, key, f"cannot parse the override value {raw!r}") from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(source, key, f"cannot parse the value {raw.strip()!r} as YAML"
+                            f"{_yaml_problem(e)}") from None
     parts = key.split(".")
     node: typing.Any = data
     schema: typing.Any = Scenario
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         path = ".".join(parts[: i + 1])
+        if i > 0:
+            _check_container(node, schema, ".".join(parts[:i]), part, source)
         if isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
                 raise ScenarioError(source, path, f"no list element {part}")
             idx = int(part)
-            schema = typing.get_args(schema)[0]
+            schema = typing.get_args(_optional_inner(schema))[0]
             if last:
-                node[idx] = value
+                node[idx] = _typed_as_given(value, raw, schema)
             else:
                 node = node[idx]
             continue
@@ -387,7 +426,7 @@ def _apply_override(data: dict, item: str, source: str) -> None:
             raise ScenarioError(source, path, "unknown field")
         field_type = _optional_inner(_field_types(schema)[part])
         if last:
-            node[part] = value
+            node[part] = _typed_as_given(value, raw, field_type)
             return
         if part not in node or node[part] is None:
             if schema in (InsConfig, FilterConfig) and part in _UNIT_GRADES:
@@ -400,6 +439,30 @@ def _apply_override(data: dict, item: str, source: str) -> None:
             node[part] = _to_plain(field_type() if default is None else default)
         node = node[part]
         schema = field_type
+
+
+def _check_container(node, schema, path: str, part: str, source: str) -> None:
+    """An override goes into ``path`` (to set ``part``): that must be a mapping (a section)
+    or a list, as the schema has it, not a value (``--set simulation=5`` before it)."""
+    schema = _optional_inner(schema)
+    want_list = typing.get_origin(schema) is list
+    if not (want_list or dataclasses.is_dataclass(schema)):
+        return  # a value has no fields: "unknown field", below
+    if want_list and not isinstance(node, list):
+        raise ScenarioError(source, path, f"expected a list to set element {part} of, "
+                            f"got {node!r}")
+    if not want_list and not isinstance(node, dict):
+        raise ScenarioError(source, path, f"expected a mapping to set {part} in, got {node!r}")
+
+
+def _typed_as_given(value, raw: str, field_type):
+    """The override's YAML value; for a string field a plain scalar stays the text typed
+    (``--set launch.epoch_utc=2010-07-01T02:00:00Z``, ``--set name=yes``), which YAML
+    would read as a time or a boolean."""
+    if (_optional_inner(field_type) is str and value is not None
+            and not isinstance(value, (str, list, dict))):
+        return raw.strip()
+    return value
 
 
 _UNIT_GRADES = {"strapdown_accelerometer": "accelerometer", "strapdown_gyro": "gyro"}
@@ -520,6 +583,9 @@ def _check_types(value, t, path: str, source: str, infinite_ok: bool = False):
         bool: isinstance(value, bool),
         str: isinstance(value, str),
     }[t]
+    if not ok and t is str and isinstance(value, (bool, int, float, datetime.date)):
+        raise ScenarioError(source, where, f"expected a string, got {value!r} (YAML reads this "
+                            f"unquoted text as a {type(value).__name__}): write it in quotes")
     if not ok:
         raise ScenarioError(source, where, f"expected {_type_name(t)}, got {value!r}")
     if t is float:
@@ -573,12 +639,34 @@ class _Checker:
             self.fail(path, f"has {len(values)} entries but {other_path} has {n}")
 
 
+MAX_FLIGHT_S = 86400.0
+"""[s] the longest run (and pad hold) a scenario may ask for: a day, which the day's GPS
+products cover; the reference flights last under an hour."""
+MIN_STEP_S = 1e-5
+"""[s] the shortest ``simulation.max_step_s``: a thousandth of the finest onboard period."""
+MAX_LOG_SAMPLES = 1e7
+"""The most log samples a run may take (``end_time_s / log_period_s``)."""
+
+SEED_LIMIT = 2**63
+"""Seeds are 0 .. SEED_LIMIT - 1 (the random streams take a 64-bit signed entropy)."""
+
+
+def seed_problem(seed: int) -> str | None:
+    """Why ``seed`` cannot seed a run, or None: the one rule of ``seed``, ``--seed`` and each
+    seed of a campaign (``--first-seed`` .. ``--first-seed + --runs - 1``)."""
+    if seed < 0:
+        return f"must not be negative, got {seed!r}"
+    if seed >= SEED_LIMIT:
+        return f"must be below 2**63, got {seed!r}"
+    return None
+
+
 def validate(s: Scenario, source: str = "<scenario>") -> None:
     """Reject impossible values with one :class:`ScenarioError` naming the field."""
     c = _Checker(source)
-    c.non_negative("seed", s.seed)
-    if s.seed >= 2**63:
-        c.fail("seed", "must be below 2**63")
+    problem = seed_problem(s.seed)
+    if problem:
+        c.fail("seed", problem)
     _validate_launch(c, s.launch)
     _validate_vehicle(c, s.vehicle)
     _validate_environment(c, s.environment)
@@ -606,23 +694,34 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
     c.one_of("simulation.plant_mode", m.plant_mode, PLANT_MODES)
     c.one_of("simulation.integrator", m.integrator, INTEGRATORS)
     c.positive("simulation.end_time_s", m.end_time_s)
+    if not m.end_time_s <= MAX_FLIGHT_S:
+        c.fail("simulation.end_time_s", f"must be at most {MAX_FLIGHT_S:g} s (a day), got "
+               f"{m.end_time_s!r}")
     c.within("simulation.accuracy", m.accuracy, 1e-14, 1e-1)
-    c.positive("simulation.max_step_s", m.max_step_s)
+    if not m.max_step_s >= MIN_STEP_S:
+        c.fail("simulation.max_step_s", f"must be at least {MIN_STEP_S:g} s, got "
+               f"{m.max_step_s!r}")
     c.positive("simulation.log_period_s", m.log_period_s)
+    if not m.log_period_s <= m.end_time_s:
+        c.fail("simulation.log_period_s", f"must not exceed simulation.end_time_s = "
+               f"{m.end_time_s:g} s (the run logs from its start to its end), got "
+               f"{m.log_period_s!r}")
+    samples = (m.end_time_s + s.launch.pad_hold_s) / m.log_period_s
+    if not samples <= MAX_LOG_SAMPLES:
+        c.fail("simulation.log_period_s", f"{m.log_period_s!r} s logs {samples:.3g} samples "
+               f"of the run, more than {MAX_LOG_SAMPLES:.0e}")
 
 
 def _validate_launch(c: _Checker, launch: Launch) -> None:
-    from datetime import datetime
-
     try:
-        datetime.fromisoformat(launch.epoch_utc.replace("Z", "+00:00"))
+        datetime.datetime.fromisoformat(launch.epoch_utc.replace("Z", "+00:00"))
     except ValueError:
         c.fail("launch.epoch_utc", f"not an ISO 8601 time: {launch.epoch_utc!r}")
     c.within("launch.site.latitude_deg", launch.site.latitude_deg, -90.0, 90.0)
     c.within("launch.site.longitude_deg", launch.site.longitude_deg, -180.0, 360.0)
     c.within("launch.site.height_m", launch.site.height_m, -500.0, 9000.0)
     c.within("launch.azimuth_deg", launch.azimuth_deg, -360.0, 360.0)
-    c.non_negative("launch.pad_hold_s", launch.pad_hold_s)
+    c.within("launch.pad_hold_s", launch.pad_hold_s, 0.0, MAX_FLIGHT_S)
 
 
 def _validate_vehicle(c: _Checker, v: Vehicle) -> None:
@@ -917,8 +1016,17 @@ def _validate_grade(c: _Checker, path: str, grade) -> None:
         c.fail(f"{path}.{bad[0]}" if bad else path, problem)
 
 
+MAX_CLOCK_HZ = 10_000.0
+"""[Hz] the fastest onboard clock a scenario may give (100 times the reference's 100 Hz)."""
+
+_NAVIGATION_RATES = (("strapdown_navigation_hz", "imu_hz"),
+                     ("platform_navigation_hz", "platform_hz"))
+"""(navigation rate, the rate of the sensor it integrates): each navigation step is a whole
+number of the sensor's samples."""
+
+
 def _validate_rates(c: _Checker, r: Rates) -> None:
-    c.positive("rates.onboard_clock_hz", r.onboard_clock_hz)
+    c.within("rates.onboard_clock_hz", r.onboard_clock_hz, 1e-3, MAX_CLOCK_HZ)
     for f in dataclasses.fields(r):
         if f.name == "onboard_clock_hz":
             continue
@@ -927,6 +1035,13 @@ def _validate_rates(c: _Checker, r: Rates) -> None:
             clock.ticks_per_sample(r.onboard_clock_hz, value)
         except ValueError as e:
             c.fail(f"rates.{f.name}", str(e))
+    for navigation, sensor in _NAVIGATION_RATES:
+        nav_ticks = clock.ticks_per_sample(r.onboard_clock_hz, getattr(r, navigation))
+        sensor_ticks = clock.ticks_per_sample(r.onboard_clock_hz, getattr(r, sensor))
+        if nav_ticks % sensor_ticks:
+            c.fail(f"rates.{sensor}", f"{getattr(r, sensor):g} Hz does not divide "
+                   f"rates.{navigation} = {getattr(r, navigation):g} Hz: each navigation step "
+                   f"is a whole number of the sensor's samples")
 
 
 def to_yaml(s: Scenario) -> str:

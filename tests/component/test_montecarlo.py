@@ -281,6 +281,8 @@ def test_cli_montecarlo(serial, tmp_path, capsys):
 @pytest.mark.parametrize("extra, problem", [
     (["--runs", "0"], "--runs"),
     (["--runs", "2", "--first-seed", "-1"], "--first-seed"),
+    (["--runs", "1", "--first-seed", str(2**70)], "must be below 2**63"),  # as run --seed
+    (["--runs", "2", "--first-seed", str(2**63 - 1)], "must be below 2**63"),  # the last seed
     (["--runs", "2", "--workers", "-1"], "--workers"),
     (["--runs", "2", "--set", "simulation.nope=1"], "simulation.nope"),
     (["--runs", "2", "--reducer", "no.such:module"], "reducer"),

@@ -36,14 +36,18 @@ def write_variant(tmp_path, mutate, name="variant.yaml"):
     return path
 
 
-def expect_error(path, overrides=None, seed=None) -> ScenarioError:
+def expect_error(path, overrides=None, seed=None, source=None) -> ScenarioError:
+    """The one-line error of loading ``path`` with ``overrides``, named by ``source``: by
+    default the override when there is one (its value is at fault), else the file."""
+    if source is None:
+        source = f"--set {overrides[0]}" if overrides and len(overrides) == 1 else str(path)
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, overrides, seed)
     e = info.value
     message = str(e)
     assert "\n" not in message, "one message, on one line"
-    assert e.source == str(path)
-    assert message.startswith(f"{path}: "), message
+    assert e.source == source
+    assert message.startswith(f"{source}: "), message
     return e
 
 
@@ -92,6 +96,29 @@ def test_to_yaml_round_trip(vv01):
     back = load_scenario_text(to_yaml(changed), "round-trip")
     assert back == changed
     assert back != vv01
+
+
+ROUND_TRIP_OVERRIDES = [
+    [],
+    ["gps.faults=[{kind: outage, start_s: 10}]"],  # end_s left out: infinite
+    ["gps.faults=[{kind: pseudorange_step, start_s: 1, prn: 3}, "
+     "{kind: satellite_limit, start_s: 5, end_s: 9, max_satellites: 3}]"],
+    ["integration=tight", "gps.enabled=true", "gps.exclude_prns=[3, 5]"],
+    ["ins.strapdown_unit=tactical", "filter.strapdown_gyro.bias_deg_h=0.1"],
+    ["ins.errors_enabled=false", "filter.sis_time_s=.inf", "filter.aggressive_r_factor=2"],
+    ["launch.epoch_utc=2010-07-01T02:00:00Z", "simulation.end_time_s=12"],
+    ["environment.wind.gusts=[]", "name=yes", "seed=9223372036854775807"],
+]
+
+
+@pytest.mark.parametrize("overrides", ROUND_TRIP_OVERRIDES, ids=map(str, range(8)))
+@pytest.mark.parametrize("name", sorted(p.name for p in REFERENCE.parent.glob("*.yaml")))
+def test_every_reference_scenario_round_trips(monkeypatch, name, overrides):
+    """load -> to_yaml -> load gives an equal scenario, for each file of scenarios/ and each
+    set of overrides: what a run writes as its scenario.yaml loads again, unchanged."""
+    monkeypatch.chdir(REFERENCE.parents[1])  # vv01_real_gps.yaml's data paths
+    s = load_scenario(REFERENCE.parent / name, overrides)
+    assert load_scenario_text(to_yaml(s), "<round trip>") == s
 
 
 def test_to_yaml_writes_every_field(vv01):
@@ -207,10 +234,11 @@ def test_invalid_yaml_names_file_and_line(tmp_path):
     path.write_text("name: broken\nseed: 1\nlaunch: {site: [1, 2}\nrates: {}\n",
                     encoding="utf-8")
     e = expect_error(path)
-    assert e.field_path == "line 3"
+    assert e.field_path == "line 3, column 21"
     assert "broken.yaml" in str(e)
     assert "line 3" in str(e)
     assert "YAML" in e.problem
+    assert "expected ',' or ']'" in e.problem, "what the parser expected"
 
 
 def test_top_level_must_be_a_mapping(tmp_path):
@@ -310,7 +338,7 @@ def test_a_truncated_file_names_the_missing_section(tmp_path, section, also):
     assert e.field_path == section
     assert "the section is missing" in e.problem and also in e.problem
     e = expect_error(path, [f"{section}.{dataclasses.fields(getattr(Scenario(), section))[1].name}"
-                            "=1"])
+                            "=1"], source=str(path))
     assert e.field_path == section, "an override does not stand for the section"
 
 
@@ -346,9 +374,11 @@ def test_the_written_scenario_lists_the_defaults_filled(tmp_path):
     ("simulation.end_time_s", "simulation.end_time_s", "dotted.field=value"),
 ])
 def test_bad_override_names_the_field(override, field_path, problem):
+    """The error names the override (``--set ...``), not the file, whose values are fine."""
     e = expect_error(REFERENCE, [override])
     assert e.field_path == field_path
-    assert "vv01_lares.yaml" in str(e)
+    assert str(e).startswith(f"--set {override}: {field_path}: ")
+    assert "vv01_lares.yaml" not in str(e)
     assert problem in e.problem, e.problem
 
 
@@ -362,7 +392,7 @@ def test_seed_argument(vv01):
 
 @pytest.mark.parametrize("seed", [-1, 2**63])
 def test_bad_seed_argument(seed):
-    e = expect_error(REFERENCE, seed=seed)
+    e = expect_error(REFERENCE, seed=seed, source=f"--seed {seed}")
     assert e.field_path == "seed"
 
 
@@ -562,7 +592,7 @@ def test_bad_filter_and_receiver_values_name_their_field(override, field):
     with pytest.raises(ScenarioError) as e:
         load_scenario(REFERENCE, [override])
     assert e.value.field_path == field
-    assert "vv01_lares.yaml" in str(e.value)
+    assert e.value.source == f"--set {override}"
 
 
 def test_strapdown_unit_names_the_data_sheet_and_fields_override_it():
@@ -645,3 +675,91 @@ def test_a_scenario_changes_its_base_and_names_a_bad_base(tmp_path):
     with pytest.raises(ScenarioError, match="includes itself") as e:
         load_scenario(tmp_path / "loop.yaml")
     assert e.value.field_path == "base"
+
+
+# ---------------------------------------------------------------------------------------------
+# Issue 18: values checked at load time, one rule for seeds, overrides named as given
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("override", "field", "problem"), [
+    ("rates.imu_hz=50", "rates.imu_hz", "does not divide rates.strapdown_navigation_hz"),
+    ("rates.platform_hz=0.5", "rates.platform_hz", "does not divide"),
+    ("rates.imu_hz=0", "rates.imu_hz", "must be positive"),
+    ("rates.onboard_clock_hz=1e308", "rates.onboard_clock_hz", "must lie in"),
+    ("simulation.end_time_s=1e308", "simulation.end_time_s", "at most 86400 s"),
+    ("launch.pad_hold_s=1e308", "launch.pad_hold_s", "must lie in"),
+    ("simulation.log_period_s=4000", "simulation.log_period_s", "must not exceed"),
+    ("simulation.log_period_s=1e-300", "simulation.log_period_s", "samples"),
+    ("simulation.max_step_s=1e-300", "simulation.max_step_s", "at least"),
+])
+def test_values_that_cannot_fly_are_rejected_at_load_time(override, field, problem):
+    """What used to fail while building (rates the navigator cannot divide), leave a partial
+    folder (a log period longer than the run) or never end (a flight of 1e308 s)."""
+    e = expect_error(REFERENCE, [override])
+    assert e.field_path == field
+    assert problem in e.problem, e.problem
+
+
+def test_a_log_period_of_the_whole_run_is_accepted():
+    s = load_scenario(REFERENCE, ["simulation.end_time_s=5", "simulation.log_period_s=5"])
+    assert s.simulation.log_period_s == 5.0
+
+
+def test_an_override_into_a_value_names_the_override():
+    e = expect_error(REFERENCE, ["simulation=5", "simulation.end_time_s=3"],
+                     source="--set simulation.end_time_s=3")
+    assert e.field_path == "simulation"
+    assert "expected a mapping to set end_time_s in, got 5" in e.problem
+    e = expect_error(REFERENCE, ["vehicle.stages=[1, 2]", "vehicle.stages.0.dry_mass_kg=3"],
+                     source="--set vehicle.stages.0.dry_mass_kg=3")
+    assert e.field_path == "vehicle.stages.0"
+
+
+def test_an_error_the_file_causes_names_the_file():
+    """An override elsewhere does not take the blame for a field it did not set."""
+    e = expect_error(REFERENCE, ["simulation.end_time_s=30", "gps.ephemeris_file=no/such.n"],
+                     source="--set gps.ephemeris_file=no/such.n")
+    assert e.field_path == "gps.ephemeris_file"
+    e = expect_error(REFERENCE, ["rates.onboard_clock_hz=30"], source=str(REFERENCE))
+    assert e.field_path == "rates.autopilot_hz"  # the clock's override broke the file's rate
+
+
+@pytest.mark.parametrize(("override", "value"), [
+    ("launch.epoch_utc=2010-07-01T02:00:00Z", "2010-07-01T02:00:00Z"),
+    ("launch.epoch_utc='2010-07-01T02:00:00Z'", "2010-07-01T02:00:00Z"),
+    ("name=yes", "yes"),
+    ("name=1e5", "1e5"),
+    ("filter.oscillator=ocxo", "ocxo"),
+])
+def test_a_string_field_takes_the_text_typed(override, value):
+    """``--set`` of a string field: a plain value is the text typed, which YAML would read
+    as a time, a boolean or a number."""
+    s = load_scenario(REFERENCE, [override])
+    field, _, _ = override.partition("=")
+    obj = s
+    for part in field.split("."):
+        obj = getattr(obj, part)
+    assert obj == value
+
+
+def test_a_timestamp_in_the_file_says_to_quote_it(tmp_path):
+    path = write_variant(tmp_path, lambda d: d["launch"].update(
+        epoch_utc=__import__("datetime").datetime(2010, 7, 1, 2)))
+    assert "2010-07-01 02:00:00" in path.read_text(encoding="utf-8")  # unquoted in the file
+    e = expect_error(path)
+    assert e.field_path == "launch.epoch_utc"
+    assert "write it in quotes" in e.problem
+
+
+@pytest.mark.parametrize(("seed", "problem"), [(-1, "negative"), (2**63, "below 2**63"),
+                                                (2**70, "below 2**63"), (2**63 - 1, None),
+                                                (0, None)])
+def test_one_rule_for_seeds(seed, problem):
+    """``seed_problem`` is the rule of ``seed``, ``--seed`` and each seed of a campaign."""
+    if problem is None:
+        assert sc.seed_problem(seed) is None
+        assert load_scenario(REFERENCE, seed=seed).seed == seed
+    else:
+        assert problem in sc.seed_problem(seed)
+        assert problem in expect_error(REFERENCE, seed=seed, source=f"--seed {seed}").problem
