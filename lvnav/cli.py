@@ -9,24 +9,28 @@ Bad input (a scenario that does not load or validate, an override that names no 
 message naming the file and the field on stderr and exit status 2, with no traceback and nothing
 written.
 
-``run`` writes its results first (each file atomically, ``summary.json`` last), then draws the
-figures in a child process from what it wrote (``logs.npz``), as ``lvnav figures DIR`` redraws
-them: figures that cannot be drawn leave the results whole, and are reported as one line with
-exit status 1.
+``run`` checks that its results folder can be written before it simulates, writes its results
+in a fresh folder (each file atomically, ``summary.json`` last), draws the figures there in a
+child process from what it wrote (``logs.npz``), as ``lvnav figures DIR`` redraws them, and
+then puts the files in place, replacing an earlier run's: figures that cannot be drawn leave the
+results whole, and are reported as one line with exit status 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import json
+import os
 import re
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 from lvnav import messages as msg
-from lvnav.scenario import ScenarioError, load_scenario, to_yaml
+from lvnav.scenario import ScenarioError, load_scenario, seed_problem, to_yaml
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
@@ -37,8 +41,8 @@ CAMPAIGN_FIGURE = "campaign"
 CONSISTENCY_FIGURE = "campaign_consistency"
 _RUN_FIGURE = re.compile(r"^(flight|ascent|gps_visibility|navigation_error_\w+"
                          r"|navigation_velocity_error_\w+|satellites_used_\w+)\.(png|svg)$")
-"""The names of the figures ``run`` draws (an earlier run's are removed before a new one's
-results are written, so that the folder never shows figures of other results)."""
+"""The names of the figures ``run`` draws (an earlier run's are removed when a new one's
+results are put in place, so that the folder never shows figures of other results)."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -111,10 +115,14 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(str(e), EXIT_BAD_INPUT)
     if args.command == "run":
         out = Path(args.output)
-        if out.exists() and not out.is_dir():
-            return _fail(f"{out}: the output must be a folder, and this is a file",
-                         EXIT_BAD_INPUT)
-        return _run(scenario, out, args.quiet, args.figures)
+        try:
+            staging, created = _staging_folder(out)
+        except OutputError as e:
+            return _fail(str(e), EXIT_BAD_INPUT)
+        try:
+            return _run(scenario, out, staging, args.quiet, args.figures, args.scenario)
+        finally:
+            _remove_staging(staging, created, out)
     return _diagram(scenario, Path(args.output), args.max_depth)
 
 
@@ -164,46 +172,127 @@ def _print_summary(s: dict) -> None:
           f"({s['real_time_factor']:.0f} x real time)")
 
 
-def _run(scenario, out: Path, quiet: bool, figures: bool = True) -> int:
-    from lvnav.simulation import run, summary
+class OutputError(ValueError):
+    """A results folder that cannot be written: one line naming it."""
+
+
+def _staging_folder(out: Path) -> tuple[Path, Path | None]:
+    """A fresh folder that the run writes into, made before anything is simulated so that an
+    output that cannot be written (``-o`` under a file, a read-only folder, a name too long)
+    is reported at once; :func:`_publish` puts its files in ``out``. It is inside ``out`` when
+    that exists, else beside it. Returns (the folder, the first of ``out``'s parent folders
+    that this made, or None), for :func:`_remove_staging`.
+
+    Raises:
+        OutputError: naming ``out`` and the problem.
+    """
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: the output must be a folder, and this is a file")
+    above = next((p for p in out.absolute().parents if p.exists() and not p.is_dir()), None)
+    if above is not None:
+        raise OutputError(f"{out}: cannot write the results there: {above} is a file")
+    created = next((p for p in reversed(out.absolute().parents) if not p.exists()), None)
+    try:
+        if out.is_dir():
+            if not os.access(out, os.W_OK | os.X_OK):
+                raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))
+            return Path(tempfile.mkdtemp(prefix=".lvnav-run-", dir=out)), None
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.mkdir()  # the name itself must be one that the parent folder can hold
+        out.rmdir()
+        staging = tempfile.mkdtemp(prefix=f".{out.name[:40]}.lvnav-run-", dir=out.parent)
+        return Path(staging), created
+    except OSError as e:
+        _remove_created(created)
+        raise OutputError(f"{out}: cannot write the results there: {e.strerror or e}") from None
+
+
+def _remove_created(created: Path | None) -> None:
+    """Remove the parent folders that :func:`_staging_folder` made, if they hold nothing."""
+    if created is not None and created.is_dir() and not any(
+            p.is_file() for p in created.rglob("*")):
+        shutil.rmtree(created, ignore_errors=True)
+
+
+def _remove_staging(staging: Path, created: Path | None, out: Path) -> None:
+    """Remove what a run that did not publish (bad input, a failure, an interrupt) left."""
+    shutil.rmtree(staging, ignore_errors=True)
+    if not out.exists():
+        _remove_created(created)
+
+
+_RUN_FILES = frozenset({"summary.json", "timeseries.nc", "navigation_error.nc", "scenario.yaml",
+                        LOGS_FILE})
+"""The results ``run`` writes besides its figures (:data:`_RUN_FIGURE`)."""
+
+
+def _is_run_file(name: str) -> bool:
+    return name in _RUN_FILES or bool(_RUN_FIGURE.match(name))
+
+
+def _publish(staging: Path, out: Path) -> None:
+    """Put the run written in ``staging`` in place as ``out``: renamed whole when ``out`` does
+    not exist; else the files of the earlier run in ``out`` are removed (its summary first, so
+    that no moment shows a summary beside other results) and the new ones moved in (the
+    summary last), leaving any file not of a run untouched, and never two runs mixed."""
+    if not out.exists():
+        staging.rename(out)
+        return
+    old = sorted((p for p in out.iterdir() if p.is_file() and _is_run_file(p.name)),
+                 key=lambda p: p.name != "summary.json")
+    for path in old:
+        path.unlink()
+    new = sorted(staging.iterdir(), key=lambda p: p.name == "summary.json")
+    for path in new:
+        os.replace(path, out / path.name)
+
+
+def _run(scenario, out: Path, staging: Path, quiet: bool, figures: bool = True,
+         source: str = "<scenario>") -> int:
+    """Build and fly ``scenario``, write its results and figures in ``staging``, then move
+    them into ``out``. A scenario whose data files the build rejects is bad input (exit 2,
+    nothing written)."""
+    from lvnav.diagram import build_diagram
+    from lvnav.simulation import simulate, summary
 
     def progress(t, end):
         if not quiet:
             print(f"  t = {t:8.1f} s of {end:.0f} s", file=sys.stderr, flush=True)
 
-    result = run(scenario, progress=progress)
+    try:
+        built = build_diagram(scenario)
+    except ScenarioError as e:
+        return _fail(str(ScenarioError(source, e.field_path, e.problem)), EXIT_BAD_INPUT)
+    result = simulate(built, progress=progress)
     s = summary(result)
-    _write_results(result, s, out)
+    _write_results(result, s, staging)
     if not quiet:
         _print_summary(s)
     status = 0
     if figures:
         if not quiet:
             print("drawing the figures ...", file=sys.stderr, flush=True)
-        drawn, problem = figures_in_child(out)
+        drawn, problem = figures_in_child(staging)
         if problem is not None:
             status = _fail(f"{out}: the figures could not be drawn: {problem} (the results "
                            "are complete)", EXIT_FAILED)
         elif not quiet:
             print(f"figures: {len(drawn)} files (PNG and SVG)")
+    _publish(staging, out)
     if not quiet:
         print(f"results in {out}/")
     return status
 
 
 def _write_results(result, s: dict, out: Path) -> None:
-    """The results of a run, each file atomically, the summary last (its presence means the
-    run completed); the figures of an earlier run in ``out`` are removed first."""
+    """The results of a run in the fresh folder ``out``, each file atomically, the summary
+    last (its presence means the run completed)."""
     import numpy as np
 
     from lvnav.results import atomic_path, write_json, write_text, write_timeseries
     from lvnav.simulation import figure_logs
 
     scenario = result.scenario
-    if out.is_dir():
-        for old in out.iterdir():
-            if _RUN_FIGURE.match(old.name) and old.is_file():
-                old.unlink()
     attrs = {"scenario": scenario.name, "seed": str(scenario.seed),
              "frames": "I: Earth-centred inertial; B: body (X to the nose); see lvnav docs",
              "source": "lvnav run"}
@@ -443,8 +532,12 @@ def _montecarlo(args) -> int:
     first = scenario.seed if args.first_seed is None else args.first_seed
     if args.runs < 1:
         return _fail(f"--runs must be 1 or more, not {args.runs}", EXIT_BAD_INPUT)
-    if first < 0:
-        return _fail(f"--first-seed must be 0 or more, not {first}", EXIT_BAD_INPUT)
+    named = f"--first-seed {first}" if args.first_seed is not None else args.scenario
+    for seed in (first, first + args.runs - 1):  # each seed of the campaign, as run --seed
+        problem = seed_problem(seed)
+        if problem:
+            return _fail(f"{named}: seed: {problem} (the campaign's seeds are {first} .. "
+                         f"{first + args.runs - 1})", EXIT_BAD_INPUT)
     if args.workers is not None and args.workers < 0:
         return _fail(f"--workers must be 0 or more, not {args.workers}", EXIT_BAD_INPUT)
     seeds = range(first, first + args.runs)

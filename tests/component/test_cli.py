@@ -91,18 +91,21 @@ def check_bad_input(capsys, rc, source, field, out):
 @pytest.mark.parametrize(("mutate", "extra", "field"), [c[1:] for c in BAD_CLI],
                          ids=[c[0] for c in BAD_CLI])
 def test_run_bad_input(tmp_path, capsys, mutate, extra, field):
-    source = REFERENCE if mutate is None else write_variant(tmp_path, mutate)
+    """A bad value given on the command line is named as given (``--set ...``, ``--seed``)."""
+    path = REFERENCE if mutate is None else write_variant(tmp_path, mutate)
+    source = " ".join(extra) if mutate is None else path
     out = tmp_path / "results"
-    rc = main(["run", str(source), "-o", str(out), *extra])
+    rc = main(["run", str(path), "-o", str(out), *extra])
     check_bad_input(capsys, rc, source, field, out)
 
 
 @pytest.mark.parametrize(("mutate", "extra", "field"), [BAD_CLI[1][1:], BAD_CLI[5][1:]],
                          ids=[BAD_CLI[1][0], BAD_CLI[5][0]])
 def test_diagram_bad_input(tmp_path, capsys, mutate, extra, field):
-    source = REFERENCE if mutate is None else write_variant(tmp_path, mutate)
+    path = REFERENCE if mutate is None else write_variant(tmp_path, mutate)
+    source = " ".join(extra) if mutate is None else path
     out = tmp_path / "figures" / "graph.svg"
-    rc = main(["diagram", str(source), "-o", str(out), *extra])
+    rc = main(["diagram", str(path), "-o", str(out), *extra])
     check_bad_input(capsys, rc, source, field, out.parent)
 
 
@@ -137,8 +140,8 @@ def test_bad_input_as_a_subprocess(tmp_path):
     assert done.returncode == 2
     assert "Traceback" not in done.stderr
     assert done.stderr.splitlines() == [
-        f"lvnav: error: {REFERENCE}: vehicle.stages[2].propellant_mass_kg: "
-        "must be positive, got -5.0"]
+        "lvnav: error: --set vehicle.stages.2.propellant_mass_kg=-5: "
+        "vehicle.stages[2].propellant_mass_kg: must be positive, got -5.0"]
     assert not out.exists()
 
 
@@ -413,3 +416,142 @@ def test_failed_timeseries_write_leaves_the_old_file(tmp_path):
         write_timeseries(path, t, {"cmd": (layout, bad)}, {"seed": "2"})
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["timeseries.nc"]
+
+
+# ---------------------------------------------------------------------------------------------
+# Issue 18: bad input found before the simulation; reruns; results of one run only
+# ---------------------------------------------------------------------------------------------
+
+FLASH = ["--quiet", "--no-figures", "--set", "simulation.end_time_s=2",
+         "--set", "simulation.extend_past_injection=false"]
+"""A two-second flight of the reference scenario, no figures: for the tests of the run's files."""
+
+
+@pytest.fixture
+def no_flight(monkeypatch):
+    """Fail the test if the diagram is built or flown: the error must come before."""
+    from lvnav import diagram, simulation
+
+    def flown(*args, **kwargs):
+        raise AssertionError("the run was built or simulated before its input was checked")
+    monkeypatch.setattr(diagram, "build_diagram", flown)
+    monkeypatch.setattr(simulation, "simulate", flown)
+
+
+def test_run_truncated_scenario_is_bad_input(tmp_path, capsys):
+    text = REFERENCE.read_text(encoding="utf-8")
+    source = tmp_path / "cut.yaml"
+    source.write_text(text[:text.index("\nrates:")] + "\n", encoding="utf-8")
+    out = tmp_path / "results"
+    rc = main(["run", str(source), "-o", str(out), *FLASH])
+    check_bad_input(capsys, rc, source, "rates: the section is missing", out)
+
+
+@pytest.mark.parametrize(("extra", "source", "field"), [
+    (["--set", "rates.imu_hz=50"], "--set rates.imu_hz=50", "rates.imu_hz"),
+    (["--set", "simulation=5", "--set", "simulation.end_time_s=3"],
+     "--set simulation.end_time_s=3", "simulation: expected a mapping"),
+    (["--set", "simulation.log_period_s=100"], "--set simulation.log_period_s=100",
+     "simulation.log_period_s"),
+    (["--set", "simulation.end_time_s=1e308"], "--set simulation.end_time_s=1e308",
+     "simulation.end_time_s: must be at most"),
+])
+def test_run_values_the_build_rejected_are_bad_input(tmp_path, capsys, no_flight, extra,
+                                                     source, field):
+    """Values that failed while building or writing (a traceback, or a partial folder of
+    log_period_s > the run) are rejected at load time, by the override that gave them."""
+    out = tmp_path / "results"
+    rc = main(["run", str(REFERENCE), "-o", str(out), *FLASH, *extra])
+    check_bad_input(capsys, rc, source, field, out)
+    assert list(tmp_path.iterdir()) == []
+
+
+def _read_only(folder):
+    folder.mkdir()
+    folder.chmod(0o555)
+    return folder
+
+
+@pytest.mark.parametrize("where", ["under a file", "name too long", "read-only"])
+def test_run_output_that_cannot_be_written_is_found_before_the_flight(tmp_path, capsys,
+                                                                      no_flight, where):
+    (tmp_path / "file").write_text("a file\n", encoding="utf-8")
+    if where == "read-only" and os.geteuid() == 0:
+        pytest.skip("root writes into a read-only folder")
+    out = {"under a file": lambda: tmp_path / "file" / "results",
+           "name too long": lambda: tmp_path / "new" / ("x" * 300),
+           "read-only": lambda: _read_only(tmp_path / "locked") / "results"}[where]()
+    rc = main(["run", str(REFERENCE), "-o", str(out), *FLASH])
+    captured = capsys.readouterr()
+    assert rc == 2
+    assert captured.err.startswith(f"lvnav: error: {out}: cannot write the results there")
+    assert captured.err.count("\n") == 1 and "Traceback" not in captured.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == (
+        ["file", "locked"] if where == "read-only" else ["file"]), "nothing left behind"
+
+
+def _earlier_run(out):
+    """A folder holding the results of an earlier INS run (its navigation error and figures)
+    and a file of the user's."""
+    out.mkdir()
+    for name in ("summary.json", "timeseries.nc", "navigation_error.nc", "scenario.yaml",
+                 "logs.npz", "flight.png", "navigation_error_x.svg", "gps_visibility.png"):
+        (out / name).write_text("the earlier run's\n", encoding="utf-8")
+    (out / "notes.txt").write_text("the user's own\n", encoding="utf-8")
+
+
+def test_a_rerun_leaves_no_file_of_the_earlier_run(tmp_path):
+    """A perfect-navigation run writes no navigation_error.nc: the earlier run's must not stay
+    beside the new summary.json; a file that no run writes stays."""
+    out = tmp_path / "run"
+    _earlier_run(out)
+    assert main(["run", str(REFERENCE), "-o", str(out), *FLASH,
+                 "--set", "navigation=perfect", "--set", "gps.enabled=false"]) == 0
+    assert {p.name for p in out.iterdir()} == {"summary.json", "timeseries.nc",
+                                               "scenario.yaml", "logs.npz", "notes.txt"}
+    assert json.loads((out / "summary.json").read_text(encoding="utf-8"))["navigation"] == (
+        "perfect")
+
+
+def test_a_run_that_fails_leaves_the_earlier_run_whole(tmp_path, monkeypatch):
+    """A failure while writing the results (here the second time series) leaves the earlier
+    run as it was, and nothing of the new one, in the folder or beside it."""
+    from lvnav import results
+
+    out = tmp_path / "run"
+    _earlier_run(out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    write = results.write_timeseries
+    calls = []
+
+    def fails_second(path, *args):
+        calls.append(path)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        write(path, *args)
+    monkeypatch.setattr(results, "write_timeseries", fails_second)
+    with pytest.raises(OSError):
+        main(["run", str(REFERENCE), "-o", str(out), *FLASH])
+    assert len(calls) == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]
+
+
+def test_a_run_s_scenario_yaml_reruns_bit_for_bit(tmp_path):
+    """The scenario.yaml that a run writes loads again and flies the same run: the same log
+    arrays and the same summary (its wall-clock fields aside). The faults have no end_s (an
+    infinite one)."""
+    first, second = tmp_path / "first", tmp_path / "second"
+    extra = ["--set", "gps.faults=[{kind: satellite_limit, start_s: 1, max_satellites: 5}]",
+             "--set", "integration=loose", "--seed", "11"]
+    assert main(["run", str(REFERENCE), "-o", str(first), *FLASH, *extra]) == 0
+    assert main(["run", str(first / "scenario.yaml"), "-o", str(second), *FLASH[:2]]) == 0
+    assert (second / "scenario.yaml").read_bytes() == (first / "scenario.yaml").read_bytes()
+    with np.load(first / "logs.npz") as a, np.load(second / "logs.npz") as b:
+        assert sorted(a.files) == sorted(b.files)
+        for name in a.files:
+            assert np.array_equal(a[name], b[name], equal_nan=a[name].dtype.kind == "f"), name
+    clocks = ("wall_time_s", "real_time_factor")
+    s1, s2 = (json.loads((f / "summary.json").read_text(encoding="utf-8")) for f in (first, second))
+    assert {k: v for k, v in s1.items() if k not in clocks} == {
+        k: v for k, v in s2.items() if k not in clocks}
