@@ -52,7 +52,7 @@ import copy
 import functools
 import math
 from dataclasses import asdict, dataclass, field
-from datetime import datetime
+from datetime import datetime, timedelta
 from pathlib import Path
 
 import numpy as np
@@ -314,16 +314,64 @@ def actuator_limits(vehicle: Vehicle, timeline: Timeline) -> list[ActuatorLimits
     return limits
 
 
-def gps_ephemeris(ephemeris_file: str, launch: Launch):
+def gps_ephemeris(ephemeris_file: str, launch: Launch, source: str = "<scenario>"):
     """The ephemeris the constellation flies: the file (RINEX navigation, YUMA or SEM
-    almanac), or for "" the nominal 24-slot constellation referenced to the launch epoch."""
+    almanac), or for "" the nominal 24-slot constellation referenced to the launch epoch.
+
+    Raises:
+        ScenarioError: naming ``source`` and ``gps.ephemeris_file``, with the file, the line
+            and the problem, if the file cannot be read (truncated, corrupt, a number that
+            is not finite, an orbit that Kepler's equation cannot solve).
+    """
     week, seconds = utc_to_gps_week_seconds(launch_epoch(launch))
     if not ephemeris_file:
         return nominal_constellation(week, seconds)
-    head = Path(ephemeris_file).read_text(encoding="ascii", errors="replace")[:4096]
-    if "RINEX VERSION" in head:
-        return read_navigation_file(ephemeris_file)
-    return read_almanac(ephemeris_file, reference_gps_week=week)
+    try:
+        head = Path(ephemeris_file).read_text(encoding="ascii", errors="replace")[:4096]
+        if "RINEX VERSION" in head:
+            return read_navigation_file(ephemeris_file)
+        return read_almanac(ephemeris_file, reference_gps_week=week)
+    except OSError as e:
+        raise ScenarioError(source, "gps.ephemeris_file",
+                            f"{ephemeris_file}: {e.strerror or e}") from None
+    except ValueError as e:
+        problem = str(e) if str(e).startswith(ephemeris_file) else f"{ephemeris_file}: {e}"
+        raise ScenarioError(source, "gps.ephemeris_file", problem) from None
+
+
+def _ephemeris_span(ephemeris) -> str:
+    """', the file's records: <first> to <last> toe (GPST)' of a navigation file, for the
+    message of an ephemeris that does not cover the launch; '' for an almanac."""
+    records = getattr(ephemeris, "ephemerides", None)
+    if records is None or not len(records):
+        return ""
+    gps_epoch = datetime(1980, 1, 6)
+    t = sorted(gps_epoch + timedelta(weeks=int(w), seconds=float(s))
+               for w, s in zip(records.week, records.toe, strict=True))
+    return f" (its records' toe: {t[0]:%Y-%m-%d %H:%M} to {t[-1]:%Y-%m-%d %H:%M} GPST)"
+
+
+def _add_gps_truth(builder: DiagramBuilder, config: GpsConfig, launch: Launch, end_time_s: float,
+                  rng: np.random.Generator, source: str = "<scenario>") -> GpsConstellation:
+    """The ``GpsConstellation`` of ``config`` (its ephemeris file, precise products, excluded
+    PRNs) from lift-off at the launch epoch.
+
+    Raises:
+        ScenarioError: naming ``source`` and the field, if a file cannot be read or does not
+            cover the launch (an ephemeris of another day).
+    """
+    week, seconds = utc_to_gps_week_seconds(launch_epoch(launch))
+    sigmas = (EphemerisErrorSigmas() if config.ephemeris_errors_enabled
+              else EphemerisErrorSigmas.none())
+    precise = gps_precise(config, launch, end_time_s, source)
+    ephemeris = gps_ephemeris(config.ephemeris_file, launch, source)
+    try:
+        return add_gps_constellation(builder, ephemeris, week, seconds, rng, sigmas,
+                                     tuple(config.exclude_prns), precise)
+    except ValueError as e:
+        name = config.ephemeris_file or "the nominal constellation"
+        raise ScenarioError(source, "gps.ephemeris_file", f"{name}: {e} (the launch: "
+                            f"{launch.epoch_utc}){_ephemeris_span(ephemeris)}") from None
 
 
 PRECISE_SPAN_MARGIN_S = 1.0
@@ -782,14 +830,10 @@ def sensors_diagram(scenario: Scenario, frame: LaunchFrame) -> Subdiagram | None
         exports["truth_state"] = [platform.GetInputPort("truth_state")]
         exports["platform_measurement"] = [platform.GetOutputPort("measurement")]
     if g.enabled:
-        week, seconds = utc_to_gps_week_seconds(launch_epoch(scenario.launch))
-        sigmas = (EphemerisErrorSigmas() if g.ephemeris_errors_enabled
-                  else EphemerisErrorSigmas.none())
-        precise = gps_precise(g, scenario.launch, scenario.simulation.end_time_s,
-                              scenario.name or "<scenario>")
-        constellation = add_gps_constellation(
-            builder, gps_ephemeris(g.ephemeris_file, scenario.launch), week, seconds,
-            element_rng(seed, "gps_constellation"), sigmas, tuple(g.exclude_prns), precise)
+        constellation = _add_gps_truth(builder, g, scenario.launch,
+                                      scenario.simulation.end_time_s,
+                                      element_rng(seed, "gps_constellation"),
+                                      scenario.name or "<scenario>")
         receiver = add_gps_receiver(
             builder, g, frame, element_rng(seed, "gps_receiver"),
             clock.period_s(r.onboard_clock_hz, r.gps_hz), start,

@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
             return _run(scenario, out, staging, args.quiet, args.figures, args.scenario)
         finally:
             _remove_staging(staging, created, out)
-    return _diagram(scenario, Path(args.output), args.max_depth)
+    return _diagram(scenario, Path(args.output), args.max_depth, args.scenario)
 
 
 # -- run ---------------------------------------------------------------------------------------
@@ -466,14 +466,18 @@ def graphviz_string(built, max_depth: int = 2) -> str:
     return "\n".join(out[:-1]) + ("\n" if dot.endswith("\n") else "")
 
 
-def _diagram(scenario, out: Path, max_depth: int) -> int:
+def _diagram(scenario, out: Path, max_depth: int, source: str = "<scenario>") -> int:
     from lvnav.diagram import build_diagram
     from lvnav.results import atomic_path, write_text
 
     fmt = out.suffix.lower().lstrip(".")
     if fmt not in ("dot", "svg", "png"):
         return _fail(f"{out}: the output must end in .dot, .svg or .png", EXIT_BAD_INPUT)
-    dot = graphviz_string(build_diagram(scenario), max_depth)
+    try:
+        built = build_diagram(scenario)
+    except ScenarioError as e:
+        return _fail(str(ScenarioError(source, e.field_path, e.problem)), EXIT_BAD_INPUT)
+    dot = graphviz_string(built, max_depth)
     dot_path = out.with_suffix(".dot")
     write_text(dot_path, dot)
     if fmt == "dot":

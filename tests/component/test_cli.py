@@ -86,6 +86,7 @@ def check_bad_input(capsys, rc, source, field, out):
     assert "Traceback" not in captured.err
     assert captured.out == ""
     assert not out.exists()
+    return lines[0]
 
 
 @pytest.mark.parametrize(("mutate", "extra", "field"), [c[1:] for c in BAD_CLI],
@@ -555,3 +556,87 @@ def test_a_run_s_scenario_yaml_reruns_bit_for_bit(tmp_path):
     s1, s2 = (json.loads((f / "summary.json").read_text(encoding="utf-8")) for f in (first, second))
     assert {k: v for k, v in s1.items() if k not in clocks} == {
         k: v for k, v in s2.items() if k not in clocks}
+
+
+def _cut_bytes(src, dst, fraction):
+    data = src.read_bytes()
+    dst.write_bytes(data[:int(len(data) * fraction)])
+    return dst
+
+
+def _replace_first(src, dst, old, new):
+    text = src.read_text(encoding="ascii")
+    assert old in text
+    dst.write_text(text.replace(old, new, 1), encoding="ascii")
+    return dst
+
+
+REAL_SKY = ["--set", "launch.epoch_utc=2021-04-28T19:30:42Z", "--set", "gps.enabled=true"]
+"""The reference flown on the day of the repository's broadcast and precise products."""
+_SP3 = "COD0MGXFIN_20211180000_01D_05M_ORB.SP3"
+_CLK = "COD0MGXFIN_20211180000_01D_30S_CLK.CLK"
+
+
+def _gnss_case(kind, tmp_path):
+    """(extra arguments, field, words of the problem) of a bad GNSS product file."""
+    from conftest import GNSS_COPY as G
+
+    precise = [f"gps.ephemeris_file={G / 'brdc1180.21n'}", f"gps.precise_orbit_file={G / _SP3}",
+               f"gps.precise_clock_file={G / _CLK}"]
+
+    def sets(*items):
+        return [a for item in items for a in ("--set", item)]
+    if kind == "rinex truncated":
+        bad = _cut_bytes(G / "brdc1180.21n", tmp_path / "cut.21n", 0.5013)
+        return sets(f"gps.ephemeris_file={bad}"), "gps.ephemeris_file", "file ends inside"
+    if kind == "rinex corrupt":
+        bad = _replace_first(G / "brdc1180.21n", tmp_path / "bad.21n", "0.992741296068D-02",
+                             "0.99274129X068D-02")
+        return sets(f"gps.ephemeris_file={bad}"), "gps.ephemeris_file", "cannot read e"
+    if kind == "rinex NaN":
+        bad = _replace_first(G / "brdc1180.21n", tmp_path / "nan.21n", "0.992741296068D-02",
+                             "               NaN")
+        return sets(f"gps.ephemeris_file={bad}"), "gps.ephemeris_file", "not a finite number"
+    if kind == "rinex eccentricity":
+        bad = _replace_first(G / "brdc1180.21n", tmp_path / "e.21n", "0.992741296068D-02",
+                             "0.150000000000D+01")
+        return sets(f"gps.ephemeris_file={bad}"), "gps.ephemeris_file", "PRN 25, the record"
+    if kind == "rinex of another day":
+        return (sets(f"gps.ephemeris_file={G / 'brdc1820.10n'}"), "gps.ephemeris_file",
+                "2010-07-01 00:00 to 2010-07-01 23:59 GPST")
+    if kind == "sem truncated":
+        bad = _cut_bytes(G / "sem387.txt", tmp_path / "cut.sem", 0.5)
+        return sets(f"gps.ephemeris_file={bad}"), "gps.ephemeris_file", "SEM records"
+    if kind == "yuma corrupt":
+        bad = _replace_first(G / "yuma377.txt", tmp_path / "bad.yuma", "Eccentricity:",
+                             "Eccentricity: x")
+        return sets(f"gps.ephemeris_file={bad}"), "gps.ephemeris_file", "cannot read e"
+    if kind == "sp3 corrupt":
+        bad = _replace_first(G / _SP3, tmp_path / "bad.sp3", "PG05", "PG05garbage!")
+        return (sets(*precise, f"gps.precise_orbit_file={bad}"), "gps.precise_orbit_file",
+                "cannot read")
+    if kind == "clk truncated":
+        bad = _cut_bytes(G / _CLK, tmp_path / "cut.clk", 0.5007)
+        return (sets(*precise, f"gps.precise_clock_file={bad}"), "gps.precise_clock_file",
+                "cannot read the clock record")
+    raise AssertionError(kind)
+
+
+@pytest.mark.parametrize("kind", ["rinex truncated", "rinex corrupt", "rinex NaN",
+                                  "rinex eccentricity", "rinex of another day", "sem truncated",
+                                  "yuma corrupt", "sp3 corrupt", "clk truncated"])
+def test_run_bad_gnss_product_is_one_line(tmp_path, capsys, kind):
+    """A corrupt, truncated or wrong-day GPS product (or NaN in it) gave a traceback (or ran
+    silently): one line naming the scenario file, the field and the product's problem."""
+    extra, field, problem = _gnss_case(kind, tmp_path)
+    out = tmp_path / "results"
+    rc = main(["run", str(REFERENCE), "-o", str(out), *FLASH, *REAL_SKY, *extra])
+    line = check_bad_input(capsys, rc, REFERENCE, f"{field}: ", out)
+    assert problem in line, line
+
+
+def test_diagram_bad_gnss_product_is_one_line(tmp_path, capsys):
+    extra, field, problem = _gnss_case("rinex NaN", tmp_path)
+    out = tmp_path / "figures" / "graph.dot"
+    rc = main(["diagram", str(REFERENCE), "-o", str(out), *REAL_SKY, *extra])
+    assert problem in check_bad_input(capsys, rc, REFERENCE, f"{field}: ", out.parent)

@@ -186,3 +186,23 @@ def test_scalar_request_shape(sem):
     """A scalar request gives n = 1."""
     p_E, v_E, clock = almanac_states(sem, 1, 1411, 589824.0)
     assert p_E.shape == (1, 3) and v_E.shape == (1, 3) and clock.shape == (1,)
+
+
+def test_almanac_value_that_is_not_finite_or_cannot_be_flown(tmp_path):
+    """NaN in an almanac, or an eccentricity outside [0, 1), names the file, line and PRN."""
+    lines = gnss_path("sem387.txt").read_text().splitlines()
+    first_e = lines[6]
+    lines[6] = " nan" + first_e[first_e.index("E-0002") + 6:]
+    (tmp_path / "nan.sem").write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=r"nan\.sem, line 7: SEM value is not a finite number"):
+        read_almanac(tmp_path / "nan.sem")
+    lines[6] = " 0.15E+0001" + first_e[first_e.index("E-0002") + 6:]
+    (tmp_path / "e.sem").write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=r"e\.sem, line 4: PRN 01, the record of this line: "
+                                         r"eccentricity 1\.5 outside"):
+        read_almanac(tmp_path / "e.sem")
+    lines = gnss_path("yuma377.txt").read_text().splitlines()
+    lines[3] = "Eccentricity:               nan"
+    (tmp_path / "nan.yuma").write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=r"nan\.yuma, line 4: e is not a finite number"):
+        read_almanac(tmp_path / "nan.yuma")

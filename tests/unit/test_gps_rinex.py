@@ -139,3 +139,40 @@ def test_rinex3_gps_record_of_wrong_length(tmp_path):
     path = _write(tmp_path, "cut.rnx", lines)
     with pytest.raises(ValueError, match=rf"cut\.rnx, line {first + 1}: GPS record has 7 lines"):
         read_navigation_file(path)
+
+
+@pytest.mark.parametrize("text", ["                nan", "                NaN",
+                                  "               +inf"])
+def test_a_number_that_is_not_finite_names_file_and_line(tmp_path, text):
+    """NaN (or an infinity) in a field was read silently; it is an error naming the field."""
+    lines = _brdc_lines()
+    # Line 11 is broadcast orbit 2 of the first record (cuc, e, cus, sqrt_a).
+    lines[10] = lines[10][:22] + text + lines[10][41:]
+    path = _write(tmp_path, "nan.10n", lines[:40])
+    with pytest.raises(ValueError, match=r"nan\.10n, line 11: e is not a finite number"):
+        read_navigation_file(path)
+
+
+@pytest.mark.parametrize(("text", "problem"), [
+    (" 0.150000000000D+01", r"eccentricity 1\.5 outside \[0, 1\)"),
+    ("-0.100000000000D-01", r"eccentricity -0\.01 outside \[0, 1\)"),
+])
+def test_an_orbit_kepler_cannot_solve_names_file_prn_and_record(tmp_path, text, problem):
+    lines = _brdc_lines()
+    lines[10] = lines[10][:22] + text + lines[10][41:]
+    path = _write(tmp_path, "ecc.10n", lines[:40])
+    with pytest.raises(ValueError, match=rf"ecc\.10n, line 9: PRN 01, the record of this "
+                                         rf"line: {problem}"):
+        read_navigation_file(path)
+
+
+def test_a_record_whose_kepler_iteration_fails_is_named(tmp_path, monkeypatch):
+    """The reader tries each record's Kepler's equation over a revolution: one that does not
+    converge (here: an iteration cut to one step) names the file, the PRN and the record."""
+    from lvnav.models.gnss import orbit
+
+    monkeypatch.setattr(orbit, "_KEPLER_MAX_ITERATIONS", 1)
+    path = _write(tmp_path, "one.10n", _brdc_lines()[:24])
+    with pytest.raises(ValueError, match=r"one\.10n, line 9: PRN 01, the record of this line: "
+                                         r"Kepler's equation does not converge"):
+        read_navigation_file(path)

@@ -11,13 +11,14 @@ af2) equal to zero.
 """
 
 import dataclasses
+import math
 import re
 
 import numpy as np
 
 from lvnav.models.gnss.constants import PI
 from lvnav.models.gnss.gps_time import seconds_between
-from lvnav.models.gnss.orbit import keplerian_states
+from lvnav.models.gnss.orbit import check_orbit_records, keplerian_states
 
 SEM_INCLINATION_REFERENCE_SEMICIRCLES = 0.30
 """[semicircles] SEM inclinations are offsets from this value (0.30 semicircles = 54 deg)."""
@@ -103,9 +104,12 @@ def _error(path, number, message):
 
 def _number(text, path, number, name):
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise _error(path, number, f"cannot read {name} from {text!r}") from None
+    if not math.isfinite(value):
+        raise _error(path, number, f"{name} is not a finite number: {text!r}")
+    return value
 
 
 def _read_yuma(lines, path):
@@ -188,6 +192,7 @@ def _read_sem(lines, path):
                 config=config,
                 week=week,
                 toa=toa,
+                _line=block[0][0],
             )
         )
     return records
@@ -221,6 +226,8 @@ def read_almanac(path, reference_gps_week=None):
     records = _read_yuma(lines, path) if _is_yuma(lines) else _read_sem(lines, path)
     if not records:
         raise _error(path, len(lines), "no almanac records")
+    check_orbit_records(path, [r["prn"] for r in records], [r["e"] for r in records],
+                        [r["sqrt_a"] for r in records], [r["_line"] for r in records])
     names = [f.name for f in dataclasses.fields(AlmanacRecords)]
     for record in records:
         week = int(round(record["week"])) % _WEEK_ROLLOVER

@@ -34,15 +34,56 @@ def solve_kepler(mean_anomaly_rad, e):
     Raises:
         RuntimeError: if the iteration does not converge (it always does for e < 0.9).
     """
+    E, converged = _newton_kepler(mean_anomaly_rad, e)
+    if not np.all(converged):
+        raise RuntimeError("Kepler's equation did not converge")
+    return E
+
+
+def _newton_kepler(mean_anomaly_rad, e):
+    """(E, converged): :func:`solve_kepler`'s iteration, and where it converged."""
     M = np.asarray(mean_anomaly_rad, dtype=float)
     e = np.asarray(e, dtype=float)
     E = M + e * np.sin(M)
-    for _ in range(_KEPLER_MAX_ITERATIONS):
-        dE = (E - e * np.sin(E) - M) / (1.0 - e * np.cos(E))
-        E = E - dE
-        if np.all(np.abs(dE) < KEPLER_TOLERANCE_RAD):
-            return E
-    raise RuntimeError("Kepler's equation did not converge")
+    converged = np.zeros(np.broadcast(M, e).shape, dtype=bool)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for _ in range(_KEPLER_MAX_ITERATIONS):
+            dE = (E - e * np.sin(E) - M) / (1.0 - e * np.cos(E))
+            E = E - dE
+            converged = np.abs(dE) < KEPLER_TOLERANCE_RAD
+            if np.all(converged):
+                break
+    return E, converged
+
+
+_REVOLUTION_RAD = np.linspace(0.0, 2.0 * np.pi, 73)
+"""Mean anomalies every 5 degrees over one revolution: where a record's Kepler's equation is
+tried when the record is read."""
+
+
+def check_orbit_records(path, prn, e, sqrt_a, lines) -> None:
+    """Raise ``ValueError`` naming the file, the PRN and the record's line for the first record
+    (of a navigation file or an almanac) whose orbit the user algorithm cannot evaluate: an
+    eccentricity outside [0, 1), a semi-major axis that is not positive, or one whose Kepler's
+    equation does not converge at some mean anomaly of the revolution.
+
+    Args:
+        path: the file, for the message.
+        prn, e, sqrt_a, lines: per record: PRN, eccentricity, sqrt(a) [m^(1/2)], the line of
+            the file on which the record starts.
+    """
+    e = np.asarray(e, dtype=float)
+    sqrt_a = np.asarray(sqrt_a, dtype=float)
+    bad_e = ~((e >= 0.0) & (e < 1.0))
+    bad_a = ~(sqrt_a > 0.0)
+    _, converged = _newton_kepler(_REVOLUTION_RAD[None, :], e[:, None])
+    no_solution = ~np.all(converged, axis=1)
+    for k in np.flatnonzero(bad_e | bad_a | no_solution):
+        what = (f"eccentricity {float(e[k])!r} outside [0, 1)" if bad_e[k] else
+                f"sqrt(a) {float(sqrt_a[k])!r} is not positive" if bad_a[k] else
+                f"Kepler's equation does not converge for eccentricity {float(e[k])!r}")
+        raise ValueError(f"{path}, line {lines[k]}: PRN {int(prn[k]):02d}, the record of this "
+                         f"line: {what}")
 
 
 def keplerian_states(

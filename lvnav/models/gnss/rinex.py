@@ -13,11 +13,13 @@ radians: seconds, metres, radians, rad/s. Times are GPS time.
 """
 
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
 
 from lvnav.models.gnss.gps_time import gps_week_seconds, seconds_between
+from lvnav.models.gnss.orbit import check_orbit_records
 
 # Fields of a GPS record, in file order after the satellite / epoch: (name, required).
 # Lines 1 to 7 ("broadcast orbit" 1 to 7) carry four fields each.
@@ -155,9 +157,12 @@ class _Source:
                 raise self.error(line_number, f"missing value of {name}")
             return 0.0
         try:
-            return float(text.replace("D", "E").replace("d", "E"))
+            value = float(text.replace("D", "E").replace("d", "E"))
         except ValueError:
             raise self.error(line_number, f"cannot read {name} from {text!r}") from None
+        if not math.isfinite(value):
+            raise self.error(line_number, f"{name} is not a finite number: {text!r}")
+        return value
 
     def integer(self, text, line_number, name):
         try:
@@ -278,7 +283,9 @@ def read_navigation_file(path):
         RINEX 3 'IONOSPHERIC CORR' GPSA / GPSB header lines (None when absent).
 
     Raises:
-        ValueError: naming the file and the line, on any line that cannot be read.
+        ValueError: naming the file and the line, on any line that cannot be read or a
+            number that is not finite (NaN), and the PRN for a record whose orbit cannot be
+            evaluated (:func:`lvnav.models.gnss.orbit.check_orbit_records`).
     """
     source = _Source(path)
     with open(path, encoding="ascii", errors="replace") as stream:
@@ -286,6 +293,7 @@ def read_navigation_file(path):
     version, end_of_header, ion_alpha, ion_beta = _read_header(lines, source)
 
     records = []
+    record_lines = []
     index = end_of_header + 1
     while index < len(lines):
         line = lines[index]
@@ -312,12 +320,15 @@ def read_navigation_file(path):
             values = _record(lines, index, version, source)
             _resolve_week(values)
             records.append(values)
+            record_lines.append(index + 1)
         index += length
 
     if not records:
         raise source.error(len(lines), "no GPS ephemeris records")
     names = [f.name for f in dataclasses.fields(EphemerisRecords)]
     columns = {name: np.array([r[name] for r in records], dtype=float) for name in names}
+    check_orbit_records(source.path, columns["prn"], columns["e"], columns["sqrt_a"],
+                        record_lines)
     for name in _INTEGER_FIELDS:
         columns[name] = np.rint(columns[name]).astype(np.int64)
     toe_time = (columns["week"] - columns["week"].min()) * 604800.0 + columns["toe"]
