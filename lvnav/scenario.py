@@ -44,6 +44,7 @@ from lvnav import clock
 from lvnav.control.autopilot import AutopilotConfig
 from lvnav.control.guidance import GuidanceConfig
 from lvnav.control.open_loop import OpenLoopProgram
+from lvnav.frames import geodetic_to_ecef
 from lvnav.models.grades import (
     DEFAULT_STRAPDOWN_UNIT,
     STRAPDOWN_UNITS,
@@ -542,6 +543,11 @@ def _type_name(t, plural: bool = False) -> str:
     return many if plural else one
 
 
+MAX_MAGNITUDE = 1e12
+"""The largest magnitude of a number in a scenario: far above any physical value of the
+schema in its unit (thrusts of 1e7 N, heights of 1e7 m), far below what overflows the models
+(a value scaled by 1e308)."""
+
 _YAML11_MISSED_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
 
 
@@ -595,6 +601,9 @@ def _check_types(value, t, path: str, source: str, infinite_ok: bool = False):
             raise ScenarioError(source, where, f"too large for a number: {value!r}") from None
         if not (math.isfinite(value) or (infinite_ok and value == math.inf)):
             raise ScenarioError(source, where, f"must be finite, got {value!r}")
+        if math.isfinite(value) and abs(value) > MAX_MAGNITUDE:
+            raise ScenarioError(source, where, f"{value!r} is beyond +-{MAX_MAGNITUDE:g}, the "
+                                f"largest magnitude of any value of the schema")
     return value
 
 
@@ -676,6 +685,7 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
     if t.apogee_altitude_km < t.perigee_altitude_km:
         c.fail("target_orbit.apogee_altitude_km", "must not be below the perigee altitude")
     c.within("target_orbit.inclination_deg", t.inclination_deg, 0.0, 180.0)
+    _validate_plane_through_pad(c, t, s.launch.site)
     _validate_program(c, s.open_loop, s.vehicle)
     _validate_guidance(c, s.guidance, s.autopilot, s.vehicle)
     _validate_rates(c, s.rates)
@@ -710,6 +720,19 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
     if not samples <= MAX_LOG_SAMPLES:
         c.fail("simulation.log_period_s", f"{m.log_period_s!r} s logs {samples:.3g} samples "
                f"of the run, more than {MAX_LOG_SAMPLES:.0e}")
+
+
+def _validate_plane_through_pad(c: _Checker, t: TargetOrbit, site: Site) -> None:
+    """The target plane passes through the pad at lift-off: it reaches the pad's geocentric
+    latitude (``lvnav.analysis.orbit.raan_through_point``'s condition)."""
+    x, y, z = geodetic_to_ecef(math.radians(site.latitude_deg),
+                               math.radians(site.longitude_deg), site.height_m)
+    latitude = math.degrees(abs(math.atan2(z, math.hypot(x, y))))
+    highest = min(t.inclination_deg, 180.0 - t.inclination_deg)
+    if latitude > highest + 1e-10:
+        c.fail("target_orbit.inclination_deg", f"a plane inclined {t.inclination_deg:g} deg "
+               f"reaches latitudes up to {highest:g} deg, below the pad's {latitude:.4f} deg "
+               f"(geocentric): no such orbit passes over the pad")
 
 
 def _validate_launch(c: _Checker, launch: Launch) -> None:
@@ -987,7 +1010,8 @@ def _validate_filter(c: _Checker, f: FilterConfig, s: Scenario) -> None:
     if s.navigation in ("sins", "gsp"):  # the covariance steps a whole number of INS samples
         hz = s.rates.imu_hz if s.navigation == "sins" else s.rates.platform_hz
         ratio = f.covariance_period_s * hz
-        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+        if not math.isfinite(ratio) or round(ratio) < 1 or abs(ratio - round(ratio)) > (
+                1e-9 * ratio):
             c.fail(f"{p}.covariance_period_s", f"must be a whole number of the INS's sample "
                    f"periods (1 / {hz:g} s), got {f.covariance_period_s!r}")
     for name in ("strapdown_accelerometer", "strapdown_gyro", "platform"):

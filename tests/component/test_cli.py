@@ -454,8 +454,10 @@ def test_run_truncated_scenario_is_bad_input(tmp_path, capsys):
      "--set simulation.end_time_s=3", "simulation: expected a mapping"),
     (["--set", "simulation.log_period_s=100"], "--set simulation.log_period_s=100",
      "simulation.log_period_s"),
-    (["--set", "simulation.end_time_s=1e308"], "--set simulation.end_time_s=1e308",
+    (["--set", "simulation.end_time_s=1e7"], "--set simulation.end_time_s=1e7",
      "simulation.end_time_s: must be at most"),
+    (["--set", "simulation.end_time_s=1e308"], "--set simulation.end_time_s=1e308",
+     "simulation.end_time_s: 1e+308 is beyond"),
 ])
 def test_run_values_the_build_rejected_are_bad_input(tmp_path, capsys, no_flight, extra,
                                                      source, field):

@@ -686,12 +686,16 @@ def test_a_scenario_changes_its_base_and_names_a_bad_base(tmp_path):
     ("rates.imu_hz=50", "rates.imu_hz", "does not divide rates.strapdown_navigation_hz"),
     ("rates.platform_hz=0.5", "rates.platform_hz", "does not divide"),
     ("rates.imu_hz=0", "rates.imu_hz", "must be positive"),
-    ("rates.onboard_clock_hz=1e308", "rates.onboard_clock_hz", "must lie in"),
-    ("simulation.end_time_s=1e308", "simulation.end_time_s", "at most 86400 s"),
-    ("launch.pad_hold_s=1e308", "launch.pad_hold_s", "must lie in"),
+    ("rates.onboard_clock_hz=1e6", "rates.onboard_clock_hz", "must lie in"),
+    ("simulation.end_time_s=1e7", "simulation.end_time_s", "at most 86400 s"),
+    ("simulation.end_time_s=1e308", "simulation.end_time_s", "largest magnitude"),
+    ("launch.pad_hold_s=1e6", "launch.pad_hold_s", "must lie in"),
     ("simulation.log_period_s=4000", "simulation.log_period_s", "must not exceed"),
     ("simulation.log_period_s=1e-300", "simulation.log_period_s", "samples"),
     ("simulation.max_step_s=1e-300", "simulation.max_step_s", "at least"),
+    ("filter.covariance_period_s=1e300", "filter.covariance_period_s", "beyond"),
+    ("target_orbit.inclination_deg=3", "target_orbit.inclination_deg", "passes over the pad"),
+    ("vehicle.payload.mass_kg=1e200", "vehicle.payload.mass_kg", "largest magnitude"),
 ])
 def test_values_that_cannot_fly_are_rejected_at_load_time(override, field, problem):
     """What used to fail while building (rates the navigator cannot divide), leave a partial
