@@ -49,7 +49,6 @@ the Sensors the units that measure it; the Onboard computer what reads only thos
 """
 
 import copy
-import functools
 import math
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timedelta
@@ -79,7 +78,7 @@ from lvnav.environment import (
 )
 from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to_quat
 from lvnav.models.gnss import nominal_constellation, read_almanac, read_navigation_file
-from lvnav.models.gnss.precise import PreciseEphemeris
+from lvnav.models.gnss.precise import PRECISE_SPAN_MARGIN_S, PreciseEphemeris, read_precise
 from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.models.processes import OSCILLATORS, ClockParameters
 from lvnav.models.standard_atmosphere import default_table
@@ -374,14 +373,6 @@ def _add_gps_truth(builder: DiagramBuilder, config: GpsConfig, launch: Launch, e
                             f"{launch.epoch_utc}){_ephemeris_span(ephemeris)}") from None
 
 
-PRECISE_SPAN_MARGIN_S = 1.0
-"""[s] the products must cover this much before the run's start (the signals' transmit times
-are up to 0.1 s before reception)."""
-
-
-@functools.lru_cache(maxsize=4)
-def _read_precise(orbit_file: str, clock_file: str, stamp: tuple) -> PreciseEphemeris:
-    return PreciseEphemeris.from_files(orbit_file, clock_file)
 
 
 def gps_precise(config: GpsConfig, launch: Launch, end_time_s: float,
@@ -401,8 +392,7 @@ def gps_precise(config: GpsConfig, launch: Launch, end_time_s: float,
     names = (config.precise_orbit_file, config.precise_clock_file)
     field = "gps.precise_orbit_file"
     try:
-        stamp = tuple((Path(f).stat().st_size, Path(f).stat().st_mtime_ns) for f in names if f)
-        precise = _read_precise(*names, stamp)
+        precise = read_precise(*names)
     except (OSError, ValueError) as e:
         if config.precise_clock_file and config.precise_clock_file in str(e):
             field = "gps.precise_clock_file"

@@ -44,7 +44,9 @@ from lvnav import clock
 from lvnav.control.autopilot import AutopilotConfig
 from lvnav.control.guidance import GuidanceConfig
 from lvnav.control.open_loop import OpenLoopProgram
+from lvnav.earth import utc_to_gps_week_seconds
 from lvnav.frames import geodetic_to_ecef
+from lvnav.models.gnss.precise import PRECISE_SPAN_MARGIN_S, read_precise
 from lvnav.models.grades import (
     DEFAULT_STRAPDOWN_UNIT,
     STRAPDOWN_UNITS,
@@ -246,6 +248,10 @@ class _StrictLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
         return super().construct_mapping(node, deep=deep)
 
 
+_Dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+"""YAML's safe dumper (the C one when PyYAML has it): the checked data handed to pydrake."""
+
+
 def load_scenario(path: str | Path, overrides: list[str] | None = None,
                   seed: int | None = None) -> Scenario:
     """Load, override and validate a scenario file.
@@ -347,7 +353,7 @@ def load_scenario_text(text: str, source: str = "<scenario>",
         _resolve_strapdown_unit(data, source)
         data = _check_types(data, Scenario, "", source)
         try:
-            scenario = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(data))
+            scenario = yaml_load_typed(schema=Scenario, data=yaml.dump(data, Dumper=_Dumper))
         except (RuntimeError, ValueError, TypeError) as e:  # _check_types should have caught it
             raise ScenarioError(source, "", str(e)) from None
         validate(scenario, source)
@@ -712,6 +718,7 @@ def validate(s: Scenario, source: str = "<scenario>") -> None:
         c.fail("simulation.max_step_s", f"must be at least {MIN_STEP_S:g} s, got "
                f"{m.max_step_s!r}")
     c.positive("simulation.log_period_s", m.log_period_s)
+    _validate_precise_span(c, s)
     if not m.log_period_s <= m.end_time_s:
         c.fail("simulation.log_period_s", f"must not exceed simulation.end_time_s = "
                f"{m.end_time_s:g} s (the run logs from its start to its end), got "
@@ -978,6 +985,29 @@ def _validate_gps(c: _Checker, g: GpsConfig) -> None:
             GpsFault.from_mapping(dataclasses.asdict(fault))
         except ValueError as e:
             c.fail(f"gps.faults[{i}]", str(e))
+
+
+def _validate_precise_span(c: _Checker, s: Scenario) -> None:
+    """The precise products (read here, once per process) cover the run from its start
+    (``-pad_hold_s``, less a margin) to ``simulation.end_time_s``."""
+    g, launch = s.gps, s.launch
+    if not (g.enabled and g.precise_orbit_file):
+        return
+    field = "gps.precise_orbit_file"
+    try:
+        precise = read_precise(g.precise_orbit_file, g.precise_clock_file)
+    except (OSError, ValueError) as e:
+        if g.precise_clock_file and g.precise_clock_file in str(e):
+            field = "gps.precise_clock_file"
+        c.fail(field, str(e))
+    lift_off = datetime.datetime.fromisoformat(launch.epoch_utc.replace("Z", "+00:00"))
+    week, seconds = utc_to_gps_week_seconds(lift_off)
+    try:
+        precise.check_span(week, seconds, -launch.pad_hold_s - PRECISE_SPAN_MARGIN_S,
+                           s.simulation.end_time_s)
+    except ValueError as e:
+        c.fail(field, f"{e} (the run: {-launch.pad_hold_s:g} s to simulation.end_time_s = "
+               f"{s.simulation.end_time_s:g} s from lift-off)")
 
 
 def _validate_filter(c: _Checker, f: FilterConfig, s: Scenario) -> None:

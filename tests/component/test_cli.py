@@ -616,7 +616,7 @@ def _gnss_case(kind, tmp_path):
     if kind == "sp3 corrupt":
         bad = _replace_first(G / _SP3, tmp_path / "bad.sp3", "PG05", "PG05garbage!")
         return (sets(*precise, f"gps.precise_orbit_file={bad}"), "gps.precise_orbit_file",
-                "cannot read")
+                "cannot read")  # read at load time: the error is the override's
     if kind == "clk truncated":
         bad = _cut_bytes(G / _CLK, tmp_path / "cut.clk", 0.5007)
         return (sets(*precise, f"gps.precise_clock_file={bad}"), "gps.precise_clock_file",
@@ -633,7 +633,9 @@ def test_run_bad_gnss_product_is_one_line(tmp_path, capsys, kind):
     extra, field, problem = _gnss_case(kind, tmp_path)
     out = tmp_path / "results"
     rc = main(["run", str(REFERENCE), "-o", str(out), *FLASH, *REAL_SKY, *extra])
-    line = check_bad_input(capsys, rc, REFERENCE, f"{field}: ", out)
+    # the precise products are read by the loader: the error names the --set that gave them
+    source = (f"--set {extra[-1]}" if field.startswith("gps.precise") else REFERENCE)
+    line = check_bad_input(capsys, rc, source, f"{field}: ", out)
     assert problem in line, line
 
 

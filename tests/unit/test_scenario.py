@@ -106,7 +106,7 @@ ROUND_TRIP_OVERRIDES = [
     ["integration=tight", "gps.enabled=true", "gps.exclude_prns=[3, 5]"],
     ["ins.strapdown_unit=tactical", "filter.strapdown_gyro.bias_deg_h=0.1"],
     ["ins.errors_enabled=false", "filter.sis_time_s=.inf", "filter.aggressive_r_factor=2"],
-    ["launch.epoch_utc=2010-07-01T02:00:00Z", "simulation.end_time_s=12"],
+    ["launch.epoch_utc=2021-04-28T19:31:00Z", "simulation.end_time_s=12"],
     ["environment.wind.gusts=[]", "name=yes", "seed=9223372036854775807"],
 ]
 
@@ -767,3 +767,17 @@ def test_one_rule_for_seeds(seed, problem):
     else:
         assert problem in sc.seed_problem(seed)
         assert problem in expect_error(REFERENCE, seed=seed, source=f"--seed {seed}").problem
+
+
+@pytest.mark.parametrize("override", ["simulation.end_time_s=3600",
+                                      "launch.epoch_utc=2012-02-13T10:00:00Z"])
+def test_precise_products_that_do_not_cover_the_run_are_refused_at_load_time(
+        monkeypatch, override):
+    """The span of the precise products was checked only while building: a loaded scenario
+    then failed to build (found by the mutation test: vv01_real_gps.yaml without its
+    simulation or launch section flies the base's, outside the products)."""
+    monkeypatch.chdir(REFERENCE.parents[1])
+    path = Path("scenarios/vv01_real_gps.yaml")
+    e = expect_error(path, [override], source=str(path))
+    assert e.field_path == "gps.precise_orbit_file"
+    assert "the products do not cover the span" in e.problem

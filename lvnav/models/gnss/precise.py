@@ -42,6 +42,9 @@ Conventions the user must apply (this model does not):
 
 from __future__ import annotations
 
+import functools
+from pathlib import Path
+
 import numpy as np
 
 from lvnav.models.gnss.clock import PreciseClock, read_rinex_clock
@@ -301,3 +304,26 @@ class PreciseEphemeris:
         p = (L[:, None, :] @ nodes)[:, 0, :]
         v = (dL[:, None, :] @ nodes)[:, 0, :]
         return p, v
+
+
+PRECISE_SPAN_MARGIN_S = 1.0
+"""[s] the products must cover this much before the run's start (the signals' transmit times
+are up to 0.1 s before reception)."""
+
+
+@functools.lru_cache(maxsize=4)
+def _read_files(orbit_file: str, clock_file: str, stamp: tuple) -> PreciseEphemeris:
+    return PreciseEphemeris.from_files(orbit_file, clock_file)
+
+
+def read_precise(orbit_file: str, clock_file: str = "") -> PreciseEphemeris:
+    """:meth:`PreciseEphemeris.from_files`, kept for the process: files read once, keyed by
+    their names, sizes and modification times (the scenario's validation and the build read
+    the same products).
+
+    Raises:
+        OSError, ValueError: as the readers do.
+    """
+    stamp = tuple((Path(f).stat().st_size, Path(f).stat().st_mtime_ns)
+                  for f in (orbit_file, clock_file) if f)
+    return _read_files(orbit_file, clock_file, stamp)
