@@ -36,14 +36,18 @@ def write_variant(tmp_path, mutate, name="variant.yaml"):
     return path
 
 
-def expect_error(path, overrides=None, seed=None) -> ScenarioError:
+def expect_error(path, overrides=None, seed=None, source=None) -> ScenarioError:
+    """The one-line error of loading ``path`` with ``overrides``, named by ``source``: by
+    default the override when there is one (its value is at fault), else the file."""
+    if source is None:
+        source = f"--set {overrides[0]}" if overrides and len(overrides) == 1 else str(path)
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, overrides, seed)
     e = info.value
     message = str(e)
     assert "\n" not in message, "one message, on one line"
-    assert e.source == str(path)
-    assert message.startswith(f"{path}: "), message
+    assert e.source == source
+    assert message.startswith(f"{source}: "), message
     return e
 
 
@@ -92,6 +96,29 @@ def test_to_yaml_round_trip(vv01):
     back = load_scenario_text(to_yaml(changed), "round-trip")
     assert back == changed
     assert back != vv01
+
+
+ROUND_TRIP_OVERRIDES = [
+    [],
+    ["gps.faults=[{kind: outage, start_s: 10}]"],  # end_s left out: infinite
+    ["gps.faults=[{kind: pseudorange_step, start_s: 1, prn: 3}, "
+     "{kind: satellite_limit, start_s: 5, end_s: 9, max_satellites: 3}]"],
+    ["integration=tight", "gps.enabled=true", "gps.exclude_prns=[3, 5]"],
+    ["ins.strapdown_unit=tactical", "filter.strapdown_gyro.bias_deg_h=0.1"],
+    ["ins.errors_enabled=false", "filter.sis_time_s=.inf", "filter.aggressive_r_factor=2"],
+    ["launch.epoch_utc=2021-04-28T19:31:00Z", "simulation.end_time_s=12"],
+    ["environment.wind.gusts=[]", "name=yes", "seed=9223372036854775807"],
+]
+
+
+@pytest.mark.parametrize("overrides", ROUND_TRIP_OVERRIDES, ids=map(str, range(8)))
+@pytest.mark.parametrize("name", sorted(p.name for p in REFERENCE.parent.glob("*.yaml")))
+def test_every_reference_scenario_round_trips(monkeypatch, name, overrides):
+    """load -> to_yaml -> load gives an equal scenario, for each file of scenarios/ and each
+    set of overrides: what a run writes as its scenario.yaml loads again, unchanged."""
+    monkeypatch.chdir(REFERENCE.parents[1])  # vv01_real_gps.yaml's data paths
+    s = load_scenario(REFERENCE.parent / name, overrides)
+    assert load_scenario_text(to_yaml(s), "<round trip>") == s
 
 
 def test_to_yaml_writes_every_field(vv01):
@@ -207,10 +234,11 @@ def test_invalid_yaml_names_file_and_line(tmp_path):
     path.write_text("name: broken\nseed: 1\nlaunch: {site: [1, 2}\nrates: {}\n",
                     encoding="utf-8")
     e = expect_error(path)
-    assert e.field_path == "line 3"
+    assert e.field_path == "line 3, column 21"
     assert "broken.yaml" in str(e)
     assert "line 3" in str(e)
     assert "YAML" in e.problem
+    assert "expected ',' or ']'" in e.problem, "what the parser expected"
 
 
 def test_top_level_must_be_a_mapping(tmp_path):
@@ -283,10 +311,56 @@ def test_overrides_apply_in_order():
     assert s.simulation.end_time_s == 45.0
 
 
-def test_override_reaches_a_section_missing_from_the_file(tmp_path):
-    path = write_variant(tmp_path, lambda d: d.pop("simulation"))
-    s = load_scenario(path, ["simulation.end_time_s=30"])
+def test_override_reaches_a_section_of_defaults(tmp_path):
+    def defaults(d):
+        d["simulation"] = {}
+        d["environment"] = {}
+    path = write_variant(tmp_path, defaults)
+    s = load_scenario(path, ["simulation.end_time_s=30", "environment.wind.turbulence.top_m=9e3"])
     assert s.simulation == sc.Simulation(end_time_s=30.0)
+    assert s.environment.wind == dataclasses.replace(
+        sc.Environment().wind, turbulence=dataclasses.replace(
+            sc.Environment().wind.turbulence, top_m=9000.0))
+
+
+def _cut_before(section: str) -> str:
+    """The reference file cut at the line boundary before ``section:`` (a truncated file)."""
+    lines = REFERENCE.read_text(encoding="utf-8").splitlines(keepends=True)
+    return "".join(lines[:next(i for i, line in enumerate(lines)
+                               if line.startswith(f"{section}:"))])
+
+
+@pytest.mark.parametrize(("section", "also"), [("rates", "simulation"), ("gps", "filter")])
+def test_a_truncated_file_names_the_missing_section(tmp_path, section, also):
+    path = tmp_path / "cut.yaml"
+    path.write_text(_cut_before(section), encoding="utf-8")
+    e = expect_error(path)
+    assert e.field_path == section
+    assert "the section is missing" in e.problem and also in e.problem
+    e = expect_error(path, [f"{section}.{dataclasses.fields(getattr(Scenario(), section))[1].name}"
+                            "=1"], source=str(path))
+    assert e.field_path == section, "an override does not stand for the section"
+
+
+def test_every_section_is_required(tmp_path):
+    for name in sc.SECTIONS:
+        e = expect_error(write_variant(tmp_path, lambda d, name=name: d.pop(name)))
+        assert e.field_path == name
+    assert {"launch", "vehicle", "ins", "gps", "filter", "rates", "simulation"} <= set(
+        sc.SECTIONS)
+
+
+def test_a_base_file_states_the_sections(tmp_path):
+    (tmp_path / "child.yaml").write_text(f"base: {REFERENCE}\nname: child\n", encoding="utf-8")
+    assert load_scenario(tmp_path / "child.yaml").name == "child"
+
+
+def test_the_written_scenario_lists_the_defaults_filled(tmp_path):
+    """A section stated as {} is the schema's defaults, and the written scenario gives each."""
+    path = write_variant(tmp_path, lambda d: d.update(rates={}, simulation={}))
+    data = yaml.safe_load(to_yaml(load_scenario(path)))
+    assert data["rates"] == dataclasses.asdict(sc.Rates())
+    assert data["simulation"] == dataclasses.asdict(sc.Simulation())
 
 
 @pytest.mark.parametrize(("override", "field_path", "problem"), [
@@ -300,9 +374,11 @@ def test_override_reaches_a_section_missing_from_the_file(tmp_path):
     ("simulation.end_time_s", "simulation.end_time_s", "dotted.field=value"),
 ])
 def test_bad_override_names_the_field(override, field_path, problem):
+    """The error names the override (``--set ...``), not the file, whose values are fine."""
     e = expect_error(REFERENCE, [override])
     assert e.field_path == field_path
-    assert "vv01_lares.yaml" in str(e)
+    assert str(e).startswith(f"--set {override}: {field_path}: ")
+    assert "vv01_lares.yaml" not in str(e)
     assert problem in e.problem, e.problem
 
 
@@ -316,7 +392,7 @@ def test_seed_argument(vv01):
 
 @pytest.mark.parametrize("seed", [-1, 2**63])
 def test_bad_seed_argument(seed):
-    e = expect_error(REFERENCE, seed=seed)
+    e = expect_error(REFERENCE, seed=seed, source=f"--seed {seed}")
     assert e.field_path == "seed"
 
 
@@ -519,7 +595,7 @@ def test_bad_filter_and_receiver_values_name_their_field(override, field):
     with pytest.raises(ScenarioError) as e:
         load_scenario(REFERENCE, [override])
     assert e.value.field_path == field
-    assert "vv01_lares.yaml" in str(e.value)
+    assert e.value.source == f"--set {override}"
 
 
 def test_strapdown_unit_names_the_data_sheet_and_fields_override_it():
@@ -602,3 +678,109 @@ def test_a_scenario_changes_its_base_and_names_a_bad_base(tmp_path):
     with pytest.raises(ScenarioError, match="includes itself") as e:
         load_scenario(tmp_path / "loop.yaml")
     assert e.value.field_path == "base"
+
+
+# ---------------------------------------------------------------------------------------------
+# Issue 18: values checked at load time, one rule for seeds, overrides named as given
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("override", "field", "problem"), [
+    ("rates.imu_hz=50", "rates.imu_hz", "does not divide rates.strapdown_navigation_hz"),
+    ("rates.platform_hz=0.5", "rates.platform_hz", "does not divide"),
+    ("rates.imu_hz=0", "rates.imu_hz", "must be positive"),
+    ("rates.onboard_clock_hz=1e6", "rates.onboard_clock_hz", "must lie in"),
+    ("simulation.end_time_s=1e7", "simulation.end_time_s", "at most 86400 s"),
+    ("simulation.end_time_s=1e308", "simulation.end_time_s", "largest magnitude"),
+    ("launch.pad_hold_s=1e6", "launch.pad_hold_s", "must lie in"),
+    ("simulation.log_period_s=4000", "simulation.log_period_s", "must not exceed"),
+    ("simulation.log_period_s=1e-300", "simulation.log_period_s", "samples"),
+    ("simulation.max_step_s=1e-300", "simulation.max_step_s", "at least"),
+    ("filter.covariance_period_s=1e300", "filter.covariance_period_s", "beyond"),
+    ("target_orbit.inclination_deg=3", "target_orbit.inclination_deg", "passes over the pad"),
+    ("vehicle.payload.mass_kg=1e200", "vehicle.payload.mass_kg", "largest magnitude"),
+])
+def test_values_that_cannot_fly_are_rejected_at_load_time(override, field, problem):
+    """What used to fail while building (rates the navigator cannot divide), leave a partial
+    folder (a log period longer than the run) or never end (a flight of 1e308 s)."""
+    e = expect_error(REFERENCE, [override])
+    assert e.field_path == field
+    assert problem in e.problem, e.problem
+
+
+def test_a_log_period_of_the_whole_run_is_accepted():
+    s = load_scenario(REFERENCE, ["simulation.end_time_s=5", "simulation.log_period_s=5"])
+    assert s.simulation.log_period_s == 5.0
+
+
+def test_an_override_into_a_value_names_the_override():
+    e = expect_error(REFERENCE, ["simulation=5", "simulation.end_time_s=3"],
+                     source="--set simulation.end_time_s=3")
+    assert e.field_path == "simulation"
+    assert "expected a mapping to set end_time_s in, got 5" in e.problem
+    e = expect_error(REFERENCE, ["vehicle.stages=[1, 2]", "vehicle.stages.0.dry_mass_kg=3"],
+                     source="--set vehicle.stages.0.dry_mass_kg=3")
+    assert e.field_path == "vehicle.stages.0"
+
+
+def test_an_error_the_file_causes_names_the_file():
+    """An override elsewhere does not take the blame for a field it did not set."""
+    e = expect_error(REFERENCE, ["simulation.end_time_s=30", "gps.ephemeris_file=no/such.n"],
+                     source="--set gps.ephemeris_file=no/such.n")
+    assert e.field_path == "gps.ephemeris_file"
+    e = expect_error(REFERENCE, ["rates.onboard_clock_hz=30"], source=str(REFERENCE))
+    assert e.field_path == "rates.autopilot_hz"  # the clock's override broke the file's rate
+
+
+@pytest.mark.parametrize(("override", "value"), [
+    ("launch.epoch_utc=2010-07-01T02:00:00Z", "2010-07-01T02:00:00Z"),
+    ("launch.epoch_utc='2010-07-01T02:00:00Z'", "2010-07-01T02:00:00Z"),
+    ("name=yes", "yes"),
+    ("name=1e5", "1e5"),
+    ("filter.oscillator=ocxo", "ocxo"),
+])
+def test_a_string_field_takes_the_text_typed(override, value):
+    """``--set`` of a string field: a plain value is the text typed, which YAML would read
+    as a time, a boolean or a number."""
+    s = load_scenario(REFERENCE, [override])
+    field, _, _ = override.partition("=")
+    obj = s
+    for part in field.split("."):
+        obj = getattr(obj, part)
+    assert obj == value
+
+
+def test_a_timestamp_in_the_file_says_to_quote_it(tmp_path):
+    path = write_variant(tmp_path, lambda d: d["launch"].update(
+        epoch_utc=__import__("datetime").datetime(2010, 7, 1, 2)))
+    assert "2010-07-01 02:00:00" in path.read_text(encoding="utf-8")  # unquoted in the file
+    e = expect_error(path)
+    assert e.field_path == "launch.epoch_utc"
+    assert "write it in quotes" in e.problem
+
+
+@pytest.mark.parametrize(("seed", "problem"), [(-1, "negative"), (2**63, "below 2**63"),
+                                                (2**70, "below 2**63"), (2**63 - 1, None),
+                                                (0, None)])
+def test_one_rule_for_seeds(seed, problem):
+    """``seed_problem`` is the rule of ``seed``, ``--seed`` and each seed of a campaign."""
+    if problem is None:
+        assert sc.seed_problem(seed) is None
+        assert load_scenario(REFERENCE, seed=seed).seed == seed
+    else:
+        assert problem in sc.seed_problem(seed)
+        assert problem in expect_error(REFERENCE, seed=seed, source=f"--seed {seed}").problem
+
+
+@pytest.mark.parametrize("override", ["simulation.end_time_s=3600",
+                                      "launch.epoch_utc=2012-02-13T10:00:00Z"])
+def test_precise_products_that_do_not_cover_the_run_are_refused_at_load_time(
+        monkeypatch, override):
+    """The span of the precise products was checked only while building: a loaded scenario
+    then failed to build (found by the mutation test: vv01_real_gps.yaml without its
+    simulation or launch section flies the base's, outside the products)."""
+    monkeypatch.chdir(REFERENCE.parents[1])
+    path = Path("scenarios/vv01_real_gps.yaml")
+    e = expect_error(path, [override], source=str(path))
+    assert e.field_path == "gps.precise_orbit_file"
+    assert "the products do not cover the span" in e.problem
