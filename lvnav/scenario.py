@@ -1072,7 +1072,7 @@ def _validate_filter(c: _Checker, f: FilterConfig, s: Scenario) -> None:
     if not 0.0 < h.nis_probability < 1.0:
         c.fail(f"{p}.nis_probability", f"must lie in (0, 1), got {h.nis_probability!r}")
     for name in ("nis_window_epochs", "divergence_epochs", "max_position_sigma_m",
-                 "max_velocity_sigma_m_s"):
+                 "max_velocity_sigma_m_s", "divergence_nis_factor"):
         c.positive(f"{p}.{name}", getattr(h, name))
 
 

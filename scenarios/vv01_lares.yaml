@@ -423,6 +423,7 @@ filter:
     max_position_sigma_m: 10000.0   # covariance ceilings per axis: beyond, the filter no
     max_velocity_sigma_m_s: 100.0   # longer knows where it is
     divergence_epochs: 5            # epochs in a row with every measurement rejected
+    divergence_nis_factor: 10.0     # ... or with a NIS beyond 10 times its bound
     nis_low_alarm: false            # the low bound too (the receiver is pessimistic on the pad)
 
 rates:

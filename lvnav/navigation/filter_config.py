@@ -58,8 +58,11 @@ class FilterHealthConfig:
         nis_window_epochs: the NIS test's sliding window, epochs with accepted measurements.
         nis_probability: the two-sided probability of the window NIS's chi-square bounds.
         max_position_sigma_m, max_velocity_sigma_m_s: the covariance's ceilings per axis.
-        divergence_epochs: epochs in a row with every measurement rejected that raise the
-            divergence alarm.
+        divergence_epochs: epochs in a row with every measurement rejected, or with a NIS
+            beyond ``divergence_nis_factor`` times its bound, that raise the divergence alarm.
+        divergence_nis_factor: an epoch used with a NIS beyond this many times the high bound
+            of its dof counts as bad (a filter feeding on fixes off by kilometres); one whose
+            NIS is merely high (models too optimistic) does not.
         nis_low_alarm: test the window NIS's low bound too (a pessimistic filter; off: the
             receiver's filter is pessimistic on the pad by design).
     """
@@ -70,6 +73,7 @@ class FilterHealthConfig:
     max_position_sigma_m: float = 1.0e4
     max_velocity_sigma_m_s: float = 100.0
     divergence_epochs: int = 5
+    divergence_nis_factor: float = 10.0
     nis_low_alarm: bool = False
 
 

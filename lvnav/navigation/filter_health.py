@@ -17,10 +17,11 @@ its state and feeds it what the filter itself sees, never the truth:
   position or velocity sigma above its ceiling (``max_position_sigma_m``,
   ``max_velocity_sigma_m_s``, per axis): the filter no longer knows where it is.
 - ``divergence``: ``divergence_epochs`` epochs in a row whose measurements were all rejected
-  by the gate: the filter and its measurements have parted, and the gate keeps it from ever
-  coming back. Epochs used despite a high NIS do not count: a filter whose error models are
-  too optimistic (the real ionosphere above the vehicle, say) raises ``nis_high``, and
-  restarting it would throw its converged states away for the same models.
+  by the gate, or whose NIS was beyond ``divergence_nis_factor`` times the high bound of its
+  dof: the filter and its measurements have parted (the gate keeps it from ever coming back,
+  or there is no gate and it follows fixes kilometres off). An epoch whose NIS is merely high
+  does not count: a filter whose error models are too optimistic (the real ionosphere above
+  the vehicle, say) raises ``nis_high``, and restarting it would not mend its models.
 
 The monitor only reports (its ``active`` bit mask and the time each alarm was first raised);
 what a filter does about an alarm is its own (the receiver restarts on ``divergence``).
@@ -56,12 +57,14 @@ class HealthMonitor:
         nis_probability: the two-sided probability of the window's chi-square bounds.
         max_position_sigma_m, max_velocity_sigma_m_s: the sigma ceilings, per axis.
         divergence_epochs: bad epochs in a row that raise ``divergence``.
+        divergence_nis_factor: an epoch's NIS beyond this many times its bound is bad.
         nis_low_alarm: test the window's low bound too.
     """
 
     def __init__(self, nis_window_epochs: int = 10, nis_probability: float = 0.999,
                  max_position_sigma_m: float = 1.0e4, max_velocity_sigma_m_s: float = 100.0,
-                 divergence_epochs: int = 5, nis_low_alarm: bool = False):
+                 divergence_epochs: int = 5, nis_low_alarm: bool = False,
+                 divergence_nis_factor: float = 10.0):
         if int(nis_window_epochs) < 1:
             raise ValueError(f"nis_window_epochs must be >= 1, got {nis_window_epochs}")
         if not 0.0 < nis_probability < 1.0:
@@ -70,6 +73,7 @@ class HealthMonitor:
         self.tail = 0.5 * (1.0 - float(nis_probability))
         self.max_sigma = (float(max_position_sigma_m), float(max_velocity_sigma_m_s))
         self.divergence_epochs = int(divergence_epochs)
+        self.divergence_nis_factor = float(divergence_nis_factor)
         self.nis_low_alarm = bool(nis_low_alarm)
         w = self.window
         self._nis = slice(0, w)
@@ -86,7 +90,8 @@ class HealthMonitor:
             return cls()
         return cls(config.nis_window_epochs, config.nis_probability,
                    config.max_position_sigma_m, config.max_velocity_sigma_m_s,
-                   config.divergence_epochs, config.nis_low_alarm)
+                   config.divergence_epochs, config.nis_low_alarm,
+                   config.divergence_nis_factor)
 
     def initial(self) -> np.ndarray:
         """The vector of a filter that has seen nothing."""
@@ -136,7 +141,8 @@ class HealthMonitor:
                 mask |= NIS_HIGH
             elif total < low and self.nis_low_alarm:
                 mask |= NIS_LOW
-        bad = accepted == 0
+        bad = accepted == 0 or (
+            dof > 0 and nis > self.divergence_nis_factor * self.nis_bounds(dof)[1])
         h[self._run] = h[self._run] + 1.0 if bad else 0.0
         if h[self._run] >= self.divergence_epochs:
             mask |= DIVERGENCE

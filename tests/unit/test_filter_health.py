@@ -90,10 +90,11 @@ def test_the_covariance_bounds():
 
 
 def test_inconsistent_epochs_raise_nis_high_not_divergence():
-    """Epochs used with a NIS far above its bound (40 on 10 dof, chi2.ppf(0.9995, 10) = 29.6)
+    """Epochs used with a NIS far above its bound (40 on 10 dof, chi2.ppf(0.9995, 10) = 31.4)
     raise nis_high, however many in a row, never divergence: a filter whose models are too
     optimistic is not one that has parted from its measurements; an epoch whose measurements
-    are all rejected counts towards divergence."""
+    are all rejected counts towards divergence, and so does one used with a NIS beyond
+    divergence_nis_factor (10) times its bound."""
     m = HealthMonitor(divergence_epochs=5)
     h = m.initial()
     _feed(m, h, 10, 10.0)
@@ -101,4 +102,12 @@ def test_inconsistent_epochs_raise_nis_high_not_divergence():
     assert alarm_names(m.active(h)) == ["nis_high"]
     for k in range(5):
         m.epoch(h, 30.0 + k, 0.0, 0.0, 5, 0)
+    assert "divergence" in alarm_names(m.active(h))
+    # an epoch used with a NIS beyond 10 times its bound (314 for 10 dof) counts too
+    m = HealthMonitor(divergence_epochs=5)
+    h = m.initial()
+    _feed(m, h, 10, 10.0)
+    _feed(m, h, 4, 400.0, t0=10.0)
+    assert "divergence" not in alarm_names(m.active(h))
+    m.epoch(h, 14.0, 400.0, 10.0, 5, 5)
     assert "divergence" in alarm_names(m.active(h))
