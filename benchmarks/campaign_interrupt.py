@@ -26,6 +26,7 @@ job of a shell without job control), as at a terminal."""
 
 
 def children(pid: int) -> set[int]:
+    """The child processes of ``pid`` (Linux /proc)."""
     out = set()
     for tasks in Path(f"/proc/{pid}/task").glob("*/children"):
         out |= {int(p) for p in tasks.read_text().split()}
@@ -33,6 +34,7 @@ def children(pid: int) -> set[int]:
 
 
 def alive(pid: int) -> bool:
+    """The process exists and is not a zombie (a zombie has ended, only not yet been reaped)."""
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
     except OSError:

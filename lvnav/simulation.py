@@ -539,21 +539,13 @@ def summary(result: RunResult) -> dict:
             "predicted_perigee_altitude_km": (plan.predicted_perigee_radius_m - A_M) / 1e3,
             "predicted_apogee_altitude_km": (plan.predicted_apogee_radius_m - A_M) / 1e3,
         }
-    nav_error = navigation_error_summary(result)
-    if nav_error is not None:
-        out["navigation_error"] = nav_error
-    alone = ins_alone_summary(result)
-    if alone is not None:
-        out["ins_alone_navigation_error"] = alone
-    gps = gps_summary(result)
-    if gps is not None:
-        out["gps"] = gps
-    aiding = aiding_summary(result)
-    if aiding is not None:
-        out["gps_aiding"] = aiding
-    health = health_summary(result)
-    if health is not None:
-        out["filter_health"] = health
+    for key, part in (("navigation_error", navigation_error_summary),
+                      ("ins_alone_navigation_error", ins_alone_summary),
+                      ("gps", gps_summary), ("gps_aiding", aiding_summary),
+                      ("filter_health", health_summary)):
+        value = part(result)
+        if value is not None:
+            out[key] = value
     if last is not None:
         out["last_event"] = {"name": last.name, "t_s": last.t_s,
                              **state_summary(result, result.event_states[last.name])}

@@ -799,7 +799,9 @@ class GpsPvtFilter:
 
     def update(self, observables) -> int:
         """Update with one epoch (at the filter's time), gated (``gate_probability``), and
-        show it to the health monitor; returns the satellites used."""
+        show it to the health monitor (an epoch whose gate left fewer than four of five or
+        more satellites counts as rejected: five in a row restart the filter); returns the
+        satellites used."""
         channel = self._channels(observables)
         res = kf_epoch_update(
             self.x, self.P, observables, ure_sigma_m=self.white_sigma_m(self.x[_P]),
@@ -811,8 +813,12 @@ class GpsPvtFilter:
             sis_sigma_m=self.sis_sigma_m, consider=self.consider_range_errors,
             multipath=self.multipath, rate_model_sigmas=self.rate_model_sigmas)
         self.x, self.P, self.n_used, self.n_excluded = res.x, res.P, res.n_used, res.n_excluded
+        # a gate that leaves fewer satellites than a fix needs, of a sky that offers enough,
+        # has parted the estimate from the sky (an outage under thrust, which the constant-
+        # velocity prediction cannot bridge): to the monitor, a rejected epoch
+        parted = len(observables) > 4 and res.n_used < 4 and self.gate_probability is not None
         self.monitor.epoch(self.health, observables.t_s, res.nis, res.dof, len(observables),
-                           res.n_used)
+                           0 if parted else res.n_used)
         self.monitor.covariance(self.health, observables.t_s, self.P, self.P[:6, :6])
         used = observables if res.n_excluded == 0 else observables.subset(res.used)
         self.dops = geometry_dops(used, self.x[_P])

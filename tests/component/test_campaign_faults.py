@@ -8,6 +8,7 @@ the kinematic plant) and are marked slow: their workers start pydrake. The fault
 through files in a folder named by ``LVNAV_TEST_FAULTS``, which the workers inherit."""
 
 import errno
+import importlib.util
 import json
 import multiprocessing
 import os
@@ -18,7 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import REFERENCE
+from conftest import REFERENCE, REPO
 
 from lvnav import montecarlo as mc
 from lvnav.cli import main
@@ -81,21 +82,13 @@ def task(key: str, seconds: float = 0.0):
 # ---------------------------------------------------------------------------------------------
 
 
-def children(pid: int) -> set[int]:
-    """The child processes of ``pid`` (Linux /proc)."""
-    out = set()
-    for tasks in Path(f"/proc/{pid}/task").glob("*/children"):
-        out |= {int(p) for p in tasks.read_text().split()}
-    return out
-
-
-def alive(pid: int) -> bool:
-    """The process exists and is not a zombie (a zombie has ended, only not yet been reaped)."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+# the benchmark's process probes (Linux /proc), one copy of them
+_spec = importlib.util.spec_from_file_location(
+    "campaign_interrupt", REPO / "benchmarks" / "campaign_interrupt.py")
+_bench = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_bench)
+children = _bench.children  # the child processes of a pid
+alive = _bench.alive  # the process exists and is not a zombie
 
 
 def wait_until(condition, timeout_s: float, what: str):

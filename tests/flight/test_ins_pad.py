@@ -50,7 +50,8 @@ def _stationary_ins(imu_hz: float):
     the onboard gravity the truth's (so that the vertical channel is not driven)."""
     s = load_scenario(REFERENCE, [f"launch.pad_hold_s={PAD_HOLD_S}", "navigation=sins",
                                   "ins.onboard_model=truth", "simulation.log_period_s=10",
-                                  f"rates.imu_hz={imu_hz}"])
+                                  f"rates.imu_hz={imu_hz}",
+                                  f"rates.strapdown_navigation_hz={imu_hz}"])
     builder = DiagramBuilder()
     params = plant_parameters(s.vehicle, s.environment, s.dispersions, s.launch,
                               s.simulation.plant_mode, s.seed)

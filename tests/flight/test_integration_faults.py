@@ -9,7 +9,8 @@ on the receiver's epochs (``gps.faults``, applied to the receiver's own solution
 
 References: the filter's own 1-sigma per axis logged with the error (the navigation error is
 the navigated minus the plant's true state at the solution's time of validity), the epoch and
-rejection counts of the filter's status, and the fault timeline itself.
+rejection counts of the filter's status, the receiver's exclusions (its ``gps_status``), and
+the fault timeline itself.
 """
 
 import functools
@@ -19,6 +20,7 @@ import pytest
 from conftest import REFERENCE
 
 from lvnav.messages import NAVIGATION_ERROR as NE
+from lvnav.navigation.gps_solution_L import GPS_STATUS as GS
 from lvnav.navigation.integrated import FILTER_STATUS as FS
 from lvnav.scenario import load_scenario
 from lvnav.simulation import run
@@ -38,7 +40,7 @@ GATED = ["tight", "loose", "loose_aggressive"]  # the uncoupled scheme has no fi
 @functools.cache
 def _flight(scheme):
     r = run(load_scenario(REFERENCE, [f"integration={scheme}", *FLIGHT], seed=1))
-    return scheme, r.navigation_error, r.filter_status
+    return scheme, r.navigation_error, r.filter_status, r.gps_status
 
 
 def _rows(ne, t0, t1):
@@ -77,9 +79,16 @@ def _a_30_s_outage_stays_within_3_sigma_and_recovers_within_10_s(ne):
     assert np.linalg.norm(after[NE.dp_L]) < 3.0 * np.linalg.norm(after[NE.sigma_p_L])
 
 
-def _a_100_m_pseudorange_step_is_gated_within_two_epochs_without_a_jump(ne, fs):
-    rejected = [_status_at(fs, t)[FS.index("n_rejected_total")] for t in (299.5, 301.5)]
-    assert rejected[1] > rejected[0]  # at the fault's first or second epoch
+def _a_100_m_pseudorange_step_is_gated_within_two_epochs_without_a_jump(scheme, ne, fs, gs):
+    """tight: its own gate rejects the stepped range; the loose schemes: the receiver's gate
+    leaves the satellite out of the fix they take (issue 18), so their filter never sees it."""
+    if scheme == "tight":
+        rejected = [_status_at(fs, t)[FS.index("n_rejected_total")] for t in (299.5, 301.5)]
+        assert rejected[1] > rejected[0]  # at the fault's first or second epoch
+    else:
+        t = gs[:, GS.index("t")]
+        excluded = gs[(t >= 300.0) & (t < 302.0), GS.index("n_excluded")]
+        assert np.any(excluded >= 1)  # at the fault's first or second epoch
     rows = _rows(ne, 299.0, 330.0)
     jump = np.abs(np.diff(rows[:, NE.dp_L], axis=0))
     assert np.all(jump <= 3.0 * rows[1:, NE.sigma_p_L])
@@ -91,8 +100,8 @@ def test_each_scheme_through_the_scripted_faults(scheme):
     """One flight per scheme through the three faults (each scheme flown once, whatever the
     test workers): three satellites 130-190 s, a 30 s outage 240-270 s, a 100 m pseudorange
     step 300-330 s."""
-    scheme, ne, fs = _flight(scheme)
+    scheme, ne, fs, gs = _flight(scheme)
     _a_30_s_outage_stays_within_3_sigma_and_recovers_within_10_s(ne)
     if scheme in GATED:
         _three_satellites_tight_stays_within_3_sigma_loose_coasts_and_recovers(scheme, ne, fs)
-        _a_100_m_pseudorange_step_is_gated_within_two_epochs_without_a_jump(ne, fs)
+        _a_100_m_pseudorange_step_is_gated_within_two_epochs_without_a_jump(scheme, ne, fs, gs)

@@ -447,6 +447,7 @@ DIMENSIONLESS = {
     ("GpsReceiverFilterConfig", "gate_probability"),
     ("FilterHealthConfig", "min_aided_fraction"),
     ("FilterHealthConfig", "nis_probability"),
+    ("FilterHealthConfig", "divergence_nis_factor"),
 }
 
 
