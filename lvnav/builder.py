@@ -79,7 +79,7 @@ from lvnav.environment import (
 )
 from lvnav.frames import LaunchFrame, R_z, rotmat_from_pitch_yaw_roll, rotmat_to_quat
 from lvnav.models.gnss import nominal_constellation, read_almanac, read_navigation_file
-from lvnav.models.gnss.precise import PRECISE_SPAN_MARGIN_S, PreciseEphemeris, read_precise
+from lvnav.models.gnss.precise import PreciseEphemeris
 from lvnav.models.grades import AccelerometerGrade, GyroGrade, PlatformGrade
 from lvnav.models.processes import OSCILLATORS, ClockParameters
 from lvnav.models.standard_atmosphere import default_table
@@ -108,7 +108,15 @@ from lvnav.navigation.perfect import PerfectNavigation
 from lvnav.navigation.platform import PlatformNavigator
 from lvnav.navigation.strapdown import StrapdownNavigator
 from lvnav.rng import element_rng
-from lvnav.scenario import GpsConfig, InsConfig, Launch, Scenario, ScenarioError, TargetOrbit
+from lvnav.scenario import (
+    GpsConfig,
+    InsConfig,
+    Launch,
+    Scenario,
+    ScenarioError,
+    TargetOrbit,
+    precise_products,
+)
 from lvnav.sensors.gps.errors import EphemerisErrorSigmas
 from lvnav.sensors.gps.receiver_model import ReceiverConfig
 from lvnav.sensors.gps_constellation import GpsConstellation
@@ -406,38 +414,16 @@ def _add_gps_truth(builder: DiagramBuilder, config: GpsConfig, launch: Launch, e
 
 def gps_precise(config: GpsConfig, launch: Launch, end_time_s: float,
                 source: str = "<scenario>") -> PreciseEphemeris | None:
-    """The precise products the truth's satellites come from (``gps.precise_orbit_file``,
-    ``gps.precise_clock_file``), checked to cover the run from its start (``-pad_hold_s``,
-    less ``PRECISE_SPAN_MARGIN_S``) to ``end_time_s`` after the launch window's last lift-off
-    (``launch.window_s`` after ``launch.epoch_utc``); None without an orbit file. Relative
-    paths are relative to the working directory, as ``gps.ephemeris_file`` is. The files read
-    are kept for the process (keyed by their names, sizes and modification times).
+    """The precise products the truth's satellites come from, checked to cover the run and
+    the launch window (:func:`lvnav.scenario.precise_products`, which the scenario's
+    validation calls too); None without an orbit file. Relative paths are relative to the
+    working directory, as ``gps.ephemeris_file`` is.
 
     Raises:
         ScenarioError: naming ``source`` and the field, if a file cannot be read or the
             products do not cover the run.
     """
-    if not config.precise_orbit_file:
-        return None
-    names = (config.precise_orbit_file, config.precise_clock_file)
-    field = "gps.precise_orbit_file"
-    try:
-        precise = read_precise(*names)
-    except (OSError, ValueError) as e:
-        if config.precise_clock_file and config.precise_clock_file in str(e):
-            field = "gps.precise_clock_file"
-        raise ScenarioError(source, field, str(e)) from None
-    week, seconds = utc_to_gps_week_seconds(launch_epoch(launch))
-    try:
-        precise.check_span(week, seconds, -launch.pad_hold_s - PRECISE_SPAN_MARGIN_S,
-                           launch.window_s + end_time_s)
-    except ValueError as e:
-        window = (f", lift-off up to launch.window_s = {launch.window_s:g} s after "
-                  "launch.epoch_utc" if launch.window_s else "")
-        raise ScenarioError(source, field, f"{e} (the run: {-launch.pad_hold_s:g} s to "
-                            f"simulation.end_time_s = {end_time_s:g} s from lift-off"
-                            f"{window})") from None
-    return precise
+    return precise_products(config, launch, end_time_s, source)
 
 
 def filter_oscillator(config: FilterConfig, receiver_clock: str) -> ClockParameters:

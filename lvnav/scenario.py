@@ -991,30 +991,45 @@ def _validate_gps(c: _Checker, g: GpsConfig) -> None:
             c.fail(f"gps.faults[{i}]", str(e))
 
 
-def _validate_precise_span(c: _Checker, s: Scenario) -> None:
-    """The precise products (read here, once per process) cover the run from its start
-    (``-pad_hold_s``, less a margin) to ``simulation.end_time_s`` after the launch window's
-    last lift-off (``launch.window_s`` after ``launch.epoch_utc``)."""
-    g, launch = s.gps, s.launch
-    if not (g.enabled and g.precise_orbit_file):
-        return
+def precise_products(gps: GpsConfig, launch: Launch, end_time_s: float,
+                     source: str = "<scenario>"):
+    """The precise products of ``gps`` (``precise_orbit_file``, ``precise_clock_file``; read
+    once per process, :func:`lvnav.models.gnss.precise.read_precise`), checked to cover the run
+    from its start (``-pad_hold_s``, less ``PRECISE_SPAN_MARGIN_S``) to ``end_time_s`` after
+    the launch window's last lift-off (``launch.window_s`` after ``launch.epoch_utc``); None
+    without an orbit file.
+
+    Raises:
+        ScenarioError: naming ``source`` and the field, if a file cannot be read or the
+            products do not cover the run.
+    """
+    if not gps.precise_orbit_file:
+        return None
     field = "gps.precise_orbit_file"
     try:
-        precise = read_precise(g.precise_orbit_file, g.precise_clock_file)
+        precise = read_precise(gps.precise_orbit_file, gps.precise_clock_file)
     except (OSError, ValueError) as e:
-        if g.precise_clock_file and g.precise_clock_file in str(e):
+        if gps.precise_clock_file and gps.precise_clock_file in str(e):
             field = "gps.precise_clock_file"
-        c.fail(field, str(e))
+        raise ScenarioError(source, field, str(e)) from None
     lift_off = datetime.datetime.fromisoformat(launch.epoch_utc.replace("Z", "+00:00"))
     week, seconds = utc_to_gps_week_seconds(lift_off)
     try:
         precise.check_span(week, seconds, -launch.pad_hold_s - PRECISE_SPAN_MARGIN_S,
-                           launch.window_s + s.simulation.end_time_s)
+                           launch.window_s + end_time_s)
     except ValueError as e:
         window = (f", lift-off up to launch.window_s = {launch.window_s:g} s after "
                   "launch.epoch_utc" if launch.window_s else "")
-        c.fail(field, f"{e} (the run: {-launch.pad_hold_s:g} s to simulation.end_time_s = "
-               f"{s.simulation.end_time_s:g} s from lift-off{window})")
+        raise ScenarioError(source, field, f"{e} (the run: {-launch.pad_hold_s:g} s to "
+                            f"simulation.end_time_s = {end_time_s:g} s from lift-off"
+                            f"{window})") from None
+    return precise
+
+
+def _validate_precise_span(c: _Checker, s: Scenario) -> None:
+    """The precise products cover the run (:func:`precise_products`)."""
+    if s.gps.enabled:
+        precise_products(s.gps, s.launch, s.simulation.end_time_s, c.source)
 
 
 def _validate_filter(c: _Checker, f: FilterConfig, s: Scenario) -> None:
